@@ -1,0 +1,1 @@
+../al5d/profiles/al5d-default.yaml
