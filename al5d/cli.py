@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import sys
 from collections.abc import Callable
 from functools import wraps
 from typing import TypeVar
@@ -15,8 +14,10 @@ F = TypeVar("F", bound=Callable[..., int])
 err_console = Console(stderr=True, highlight=False)
 
 
-def fail(message: str, code: int = 1) -> int:
-    err_console.print(f"[bold red]error:[/] {message}", markup=True, soft_wrap=True)
+def fail(message: str, prog: str = "", code: int = 1) -> int:
+    """Print ``prog: error: message`` on one line of stderr; return the exit code."""
+    prefix = f"{prog}: " if prog else ""
+    err_console.print(f"{prefix}[bold red]error:[/] {message}", markup=True, soft_wrap=True)
     return code
 
 
@@ -29,14 +30,11 @@ def friendly_errors(prog: str) -> Callable[[F], F]:
             try:
                 return fn(*args, **kwargs)
             except AL5DError as e:
-                return fail(f"{prog}: {e}")
+                return fail(str(e), prog)
             except KeyboardInterrupt:
                 err_console.print(f"{prog}: interrupted")
                 return 130
+
         return run  # type: ignore[return-value]
 
     return deco
-
-
-def exit_with(code: int) -> None:
-    sys.exit(code)

@@ -26,8 +26,9 @@ DEFAULT_TIMEOUT = 0.5  # seconds: the board answers within 5 ms, USB adds up to 
 def open_port(url: str, baud: int, timeout: float = DEFAULT_TIMEOUT) -> serial.SerialBase:
     """Open ``url`` with an exclusive lock and a read/write timeout, or raise PortError."""
     try:
-        return serial.serial_for_url(url, baudrate=baud, timeout=timeout, write_timeout=timeout * 4,
-                                     exclusive=True)
+        return serial.serial_for_url(
+            url, baudrate=baud, timeout=timeout, write_timeout=timeout * 4, exclusive=True
+        )
     except serial.SerialException as e:
         raise PortError(_explain_open_error(url, e)) from None
     except (OSError, ValueError) as e:
@@ -38,10 +39,14 @@ def _explain_open_error(url: str, e: serial.SerialException) -> str:
     code = e.errno if isinstance(e.errno, int) else getattr(e.__context__, "errno", None)
     text = str(e)
     if code == errno.ENOENT or "No such file" in text:
-        return f"serial port {url} does not exist (is the board plugged in? try --sim for the simulated robot)"
+        return (
+            f"serial port {url} does not exist (is the board plugged in? try --sim for the simulated robot)"
+        )
     if code in (errno.EACCES, errno.EPERM) or "Permission denied" in text:
-        return (f"permission denied on {url}: add yourself to the 'dialout' group "
-                "(sudo usermod -aG dialout $USER, then log in again)")
+        return (
+            f"permission denied on {url}: add yourself to the 'dialout' group "
+            "(sudo usermod -aG dialout $USER, then log in again)"
+        )
     if code in (errno.EBUSY, errno.EAGAIN) or "exclusively lock" in text or "busy" in text.lower():
         return f"serial port {url} is busy: another program has it open (close it and retry)"
     return f"cannot open {url}: {text}"
@@ -133,8 +138,9 @@ class SSC32:
             raise BoardError(f"{self.name} answered VER with {text!r}: not an SSC-32, or the wrong baud")
         return text
 
-    def move(self, pulses: Mapping[int, int], time_ms: int | None = None,
-             speeds: Mapping[int, int] | None = None) -> bytes:
+    def move(
+        self, pulses: Mapping[int, int], time_ms: int | None = None, speeds: Mapping[int, int] | None = None
+    ) -> bytes:
         """Send one group move; returns the bytes sent. No reply is awaited."""
         data = protocol.encode_move(pulses, time_ms, speeds)
         self.send(data)

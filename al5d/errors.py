@@ -29,8 +29,7 @@ class PulseLimitError(AL5DError, ValueError):
     def __init__(self, servo: str, channel: int, pulse: int, low: int, high: int) -> None:
         self.servo, self.channel, self.pulse = servo, channel, pulse
         super().__init__(
-            f"{servo} (channel {channel}) pulse {pulse} µs is outside the profile's limits "
-            f"[{low}, {high}]"
+            f"{servo} (channel {channel}) pulse {pulse} µs is outside the profile's limits [{low}, {high}]"
         )
 
 

@@ -108,7 +108,9 @@ class Profile(_Strict):
         for s in SERVOS:
             sv = self.servo(s)
             if not 0 < sv.min < sv.max <= 3000:
-                raise ValueError(f"servo {s}: limits must satisfy 0 < min < max <= 3000, got [{sv.min}, {sv.max}]")
+                raise ValueError(
+                    f"servo {s}: limits must satisfy 0 < min < max <= 3000, got [{sv.min}, {sv.max}]"
+                )
         try:
             self.pulses(self.rest.values())
         except ValueError as e:
@@ -153,8 +155,10 @@ class Profile(_Strict):
         }
 
     def _servo_pulses(self, values: np.ndarray) -> dict[str, int]:
-        out = {s: self._quantize(self._angle_to_pulse(a)) + self.servo(s).pulse_offset
-               for s, a in self.servo_angles(values).items()}
+        out = {
+            s: self._quantize(self._angle_to_pulse(a)) + self.servo(s).pulse_offset
+            for s, a in self.servo_angles(values).items()
+        }
         g = self.gripper_mapping
         gp = g.open_pulse + (g.closed_pulse - g.open_pulse) * (100.0 - values[5]) / 100.0
         out["gripper"] = self._quantize(gp) + self.servos.gripper.pulse_offset
@@ -166,8 +170,10 @@ class Profile(_Strict):
         if p.shape != (6,):
             raise ValueError(f"expected six pulses (channels {self.channels}), got {p.size}")
         by_servo = dict(zip(self.servo_order(), p, strict=True))
-        angle = {s: self._pulse_to_angle(by_servo[s] - self.servo(s).pulse_offset)
-                 - self.servo(s).angle_offset for s in SERVOS[:5]}
+        angle = {
+            s: self._pulse_to_angle(by_servo[s] - self.servo(s).pulse_offset) - self.servo(s).angle_offset
+            for s in SERVOS[:5]
+        }
         shoulder = angle["shoulder"]
         elbow = 180.0 - angle["elbow"]
         wrist = 180.0 - angle["wrist"]
@@ -175,8 +181,16 @@ class Profile(_Strict):
         g = self.gripper_mapping
         gp = by_servo["gripper"] - self.servos.gripper.pulse_offset
         gripper = 100.0 - 100.0 * (gp - g.open_pulse) / (g.closed_pulse - g.open_pulse)
-        return np.array([pose.height, pose.distance, angle["base"] - 90.0, pose.wrist_angle,
-                         angle["wrist_rotate"], gripper])
+        return np.array(
+            [
+                pose.height,
+                pose.distance,
+                angle["base"] - 90.0,
+                pose.wrist_angle,
+                angle["wrist_rotate"],
+                gripper,
+            ]
+        )
 
     def normalize(self, physical: Sequence[float]) -> np.ndarray:
         return self.workspace.normalize(physical)
@@ -234,9 +248,7 @@ def _read(path_or_name: str | Path) -> tuple[str, str]:
         return res.read_text(encoding="utf-8"), f"profile '{name}'"
     path = Path(name).expanduser()
     if not path.is_file():
-        raise ProfileError(
-            f"profile '{name}' not found: give a YAML path or one of {', '.join(BUILTIN)}"
-        )
+        raise ProfileError(f"profile '{name}' not found: give a YAML path or one of {', '.join(BUILTIN)}")
     try:
         return path.read_text(encoding="utf-8"), str(path)
     except (OSError, UnicodeDecodeError) as e:

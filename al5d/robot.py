@@ -21,8 +21,9 @@ class AL5D:
         self.last_target: np.ndarray | None = None
 
     @classmethod
-    def open(cls, profile: str | Profile = "default", port: str | None = None,
-             baud: int | None = None) -> AL5D:
+    def open(
+        cls, profile: str | Profile = "default", port: str | None = None, baud: int | None = None
+    ) -> AL5D:
         prof = profile if isinstance(profile, Profile) else load_profile(profile)
         return cls(prof, SSC32.open(port or prof.port, baud or prof.baud))
 
@@ -43,8 +44,9 @@ class AL5D:
         return before
 
     # -- moving ------------------------------------------------------------------------
-    def command(self, physical: Sequence[float], time_ms: int | None = None,
-                speed: int | None = None) -> bytes:
+    def command(
+        self, physical: Sequence[float], time_ms: int | None = None, speed: int | None = None
+    ) -> bytes:
         """Send a group move to ``physical`` (six values); returns the bytes sent."""
         pulses = self.profile.pulses(physical)
         chans = dict(zip(self.channels, pulses, strict=True))
@@ -56,8 +58,9 @@ class AL5D:
     def command_normalized(self, normalized: Sequence[float], time_ms: int | None = None) -> bytes:
         return self.command(self.profile.denormalize(normalized), time_ms)
 
-    def move_to(self, physical: Sequence[float], time_ms: int | None = None,
-                timeout: float | None = None) -> None:
+    def move_to(
+        self, physical: Sequence[float], time_ms: int | None = None, timeout: float | None = None
+    ) -> None:
         """Move and wait until the board reports the move complete."""
         t = time_ms or self.profile.motion.move_time_ms
         self.command(physical, t)

@@ -15,7 +15,7 @@ def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(
         prog="al5d-sim",
         description="Serve the SSC-32 emulator on a pseudo-terminal. The first line printed is "
-                    "the device path; it serves until interrupted.",
+        "the device path; it serves until interrupted.",
     )
     ap.add_argument("--pty", action="store_true", required=True, help="serve on a pty (the only transport)")
     ap.add_argument("--baud", type=int, default=115200, help="the board's baud (default 115200)")
@@ -23,8 +23,13 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--no-wire-time", action="store_true", help="do not simulate the wire time of bytes")
     ap.add_argument("--transcript", metavar="PATH", help="append one line per command and reply")
     args = ap.parse_args(argv)
-    emu = SSC32Emulator(RealClock(), model=args.model, baud=args.baud,
-                        wire_time=not args.no_wire_time, transcript=args.transcript)
+    emu = SSC32Emulator(
+        RealClock(),
+        model=args.model,
+        baud=args.baud,
+        wire_time=not args.no_wire_time,
+        transcript=args.transcript,
+    )
     server = PtyServer(emu)
     print(server.path, flush=True)
     signal.signal(signal.SIGTERM, lambda *_: server.stop())

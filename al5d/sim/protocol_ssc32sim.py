@@ -84,14 +84,18 @@ class Serial(SerialBase):
             with _NAMED_LOCK:
                 emu = _NAMED.get(name)
             if emu is None:
-                raise SerialException(f"could not open port {url}: no emulator named {name!r} in this process")
+                raise SerialException(
+                    f"could not open port {url}: no emulator named {name!r} in this process"
+                )
             if opts:
                 raise SerialException(f"{url}: options belong to the named emulator, not the URL")
             return emu
         known = {"baud", "wire", "model", "clock", "qp", "dead", "delay_ms", "transcript"}
         unknown = set(opts) - known
         if unknown:
-            raise SerialException(f"{url}: unknown option(s) {', '.join(sorted(unknown))}; known: {', '.join(sorted(known))}")
+            raise SerialException(
+                f"{url}: unknown option(s) {', '.join(sorted(unknown))}; known: {', '.join(sorted(known))}"
+            )
         try:
             clock = {"real": RealClock, "sim": SimClock}[opts.get("clock", "real")]()
             emu = SSC32Emulator(

@@ -12,8 +12,11 @@ from al5d.sim.clock import RealClock
 from al5d.sim.emulator import SSC32Emulator
 
 # termios speed constants → baud, for the baud the client set on its end.
-_SPEEDS = {getattr(termios, f"B{b}"): b for b in
-           (1200, 2400, 4800, 9600, 19200, 38400, 57600, 115200, 230400) if hasattr(termios, f"B{b}")}
+_SPEEDS = {
+    getattr(termios, f"B{b}"): b
+    for b in (1200, 2400, 4800, 9600, 19200, 38400, 57600, 115200, 230400)
+    if hasattr(termios, f"B{b}")
+}
 
 
 class PtyServer:
