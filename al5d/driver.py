@@ -70,8 +70,18 @@ class SSC32:
     def name(self) -> str:
         return str(self.port.port)
 
-    def close(self) -> None:
+    def flush(self) -> None:
+        """Wait until every byte written has left for the board."""
         try:
+            self.port.flush()
+        except (serial.SerialException, OSError) as e:
+            raise PortError(f"lost connection to {self.name}: {_one_line(e)}") from None
+
+    def close(self) -> None:
+        """Close the port after the bytes written so far are out (as a tty drains on close)."""
+        try:
+            if self.port.is_open:
+                self.port.flush()
             self.port.close()
         except (serial.SerialException, OSError):
             pass

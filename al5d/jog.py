@@ -81,6 +81,14 @@ def parse_six(text: str, flag: str) -> list[float]:
     return out
 
 
+def parse_normalized(text: str) -> list[float]:
+    values = parse_six(text, "--to")
+    for name, v in zip(COMPONENTS, values, strict=True):
+        if not 0.0 <= v <= 1.0:
+            raise AL5DError(f"--to: {name} = {v:g} is outside [0, 1] (normalised units)")
+    return values
+
+
 def sim_url(baud: int, clock: str = "real") -> str:
     return f"ssc32sim://?baud={baud}&clock={clock}&wire=1"
 
@@ -95,7 +103,7 @@ def main(argv: Sequence[str] | None = None) -> int:
 
     if args.to or args.to_physical:
         physical = (
-            profile.denormalize(parse_six(args.to, "--to"))
+            profile.denormalize(parse_normalized(args.to))
             if args.to
             else np.array(parse_six(args.to_physical, "--to-physical"))
         )

@@ -165,22 +165,25 @@ class Profile(_Strict):
         return out
 
     def physical_from_pulses(self, pulses: Sequence[float]) -> np.ndarray:
-        """Six pulses in channel order → six physical values (forward kinematics)."""
+        """Six pulses in channel order → six physical values (forward kinematics).
+
+        On a truncating profile each value is the middle of what truncation kept:
+        a pulse p stands for [p, p+1) µs and a whole IK angle a for [a, a+1)°.
+        """
         p = np.asarray(pulses, dtype=float).reshape(-1)
         if p.shape != (6,):
             raise ValueError(f"expected six pulses (channels {self.channels}), got {p.size}")
-        by_servo = dict(zip(self.servo_order(), p, strict=True))
-        angle = {
-            s: self._pulse_to_angle(by_servo[s] - self.servo(s).pulse_offset) - self.servo(s).angle_offset
-            for s in SERVOS[:5]
+        half = 0.5 if self.quantize == "truncate" else 0.0
+        by_servo = {
+            s: v + half - self.servo(s).pulse_offset for s, v in zip(self.servo_order(), p, strict=True)
         }
-        shoulder = angle["shoulder"]
-        elbow = 180.0 - angle["elbow"]
-        wrist = 180.0 - angle["wrist"]
-        pose = kinematics.forward(shoulder, elbow, wrist, self.links.humerus, self.links.ulna)
+        angle = {s: self._pulse_to_angle(by_servo[s]) - self.servo(s).angle_offset for s in SERVOS[:5]}
+        ik = kinematics.ArmAngles(angle["shoulder"], 180.0 - angle["elbow"], 180.0 - angle["wrist"])
+        if self.truncate_ik_angles:
+            ik = kinematics.ArmAngles(*(_untruncate(a) for a in ik))
+        pose = kinematics.forward(*ik, self.links.humerus, self.links.ulna)
         g = self.gripper_mapping
-        gp = by_servo["gripper"] - self.servos.gripper.pulse_offset
-        gripper = 100.0 - 100.0 * (gp - g.open_pulse) / (g.closed_pulse - g.open_pulse)
+        gripper = 100.0 - 100.0 * (by_servo["gripper"] - g.open_pulse) / (g.closed_pulse - g.open_pulse)
         return np.array(
             [
                 pose.height,
@@ -218,6 +221,12 @@ class Profile(_Strict):
 
     def _quantize(self, x: float) -> int:
         return math.trunc(x) if self.quantize == "truncate" else round(x)
+
+
+def _untruncate(angle: float) -> float:
+    """The middle of the degree that ``math.trunc`` mapped onto round(angle)."""
+    whole = round(angle)
+    return whole + 0.5 if whole > 0 else whole - 0.5 if whole < 0 else 0.0
 
 
 def load_profile(path_or_name: str | Path = "default") -> Profile:

@@ -78,6 +78,7 @@ class AL5D:
         travel = max(abs(a - b) for a, b in zip(rest, current, strict=True) if a)
         self.board.wait_until_done(travel / speed + 5.0)
         self.board.servos_off(self.channels)
+        self.board.flush()
 
     # -- reading -----------------------------------------------------------------------
     def pulses(self) -> list[int]:

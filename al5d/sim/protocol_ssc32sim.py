@@ -158,6 +158,7 @@ class Serial(SerialBase):
     def flush(self) -> None:
         self._check()
         self.clock.sleep_until(self._line_free)  # type: ignore[union-attr]
+        self.emulator.advance(self._line_free)  # the board has now seen every byte
 
     def read(self, size: int = 1) -> bytes:
         self._check()

@@ -1,0 +1,41 @@
+from __future__ import annotations
+
+import os
+import subprocess
+import sys
+from collections.abc import Iterator
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+REAL = Path(os.environ.get("AL5D_REAL_DATA", ROOT.parent / "shared" / "real"))
+DEMOS = REAL / "ucf-al5d-demos"
+BIN = Path(sys.executable).parent
+
+
+@pytest.fixture
+def real_demos() -> Path:
+    if not DEMOS.is_dir():
+        pytest.skip(f"real recordings not found at {DEMOS} (../shared/real is absent here)")
+    return DEMOS
+
+
+def run_cli(name: str, *args: str, timeout: float = 120, **kw: object) -> subprocess.CompletedProcess[str]:
+    """Run one of the project's console scripts the way a user would."""
+    return subprocess.run([str(BIN / name), *args], capture_output=True, text=True, timeout=timeout, **kw)
+
+
+@pytest.fixture
+def sim_pty(tmp_path: Path) -> Iterator[tuple[str, Path, subprocess.Popen[str]]]:
+    """``al5d-sim --pty`` in its own process: (device path, transcript path, process)."""
+    transcript = tmp_path / "pty.transcript"
+    proc = subprocess.Popen(
+        [str(BIN / "al5d-sim"), "--pty", "--transcript", str(transcript)], stdout=subprocess.PIPE, text=True
+    )
+    assert proc.stdout is not None
+    path = proc.stdout.readline().strip()
+    assert path.startswith("/dev/"), path
+    yield path, transcript, proc
+    proc.terminate()
+    proc.wait(timeout=10)
