@@ -23,7 +23,16 @@ class RealClock:
             time.sleep(seconds)
 
     def sleep_until(self, t: float) -> None:
-        self.sleep(t - self.now())
+        # time.sleep overshoots by ~0.1-0.5 ms; spin the last stretch so simulated
+        # wire times (4 ms a command at 115200 baud) stay exact.
+        remaining = t - self.now()
+        if remaining > _SPIN:
+            time.sleep(remaining - _SPIN)
+        while self.now() < t:
+            pass
+
+
+_SPIN = 0.0006
 
 
 class SimClock:

@@ -23,6 +23,7 @@ NUM_CHANNELS = 32
 FIRMWARE_RANGE = (500, 2550)
 VERSIONS = {"ssc32u": b"SSC32-V2.50USB", "ssc32": b"SSC32-V2.03XE"}
 _MAX_LINE = 1024  # a line this long is garbage; the board's own queue is 128 bytes
+_IGNORED = b" \t\n" + bytes(range(0x80, 0x100))
 _TOKEN = re.compile(
     rb"#(\d+)P(O)?(-?\d+)(?:S(\d+))?"  # servo clause, optional offset form and speed
     rb"|T(\d+)"
@@ -116,8 +117,7 @@ class SSC32Emulator:
             t = self.clock.now() if t is None else t
             while self._inbox and self._inbox[0][0] <= t:
                 at, chunk = self._inbox.popleft()
-                for b in chunk:
-                    self._byte(b, at)
+                self._chunk(chunk, at)
 
     def next_event(self) -> float | None:
         """The earliest time at which input is processed or a reply byte becomes ready."""
@@ -182,20 +182,26 @@ class SSC32Emulator:
         self._transcript = None
 
     # -- parsing -----------------------------------------------------------------------
-    def _byte(self, b: int, t: float) -> None:
+    def _chunk(self, chunk: bytes, t: float) -> None:
         if not self.powered:
             return
-        if b == 0x1B:  # ESC cancels the line in progress
-            self._line.clear()
-        elif b == 0x0D:
-            line = bytes(self._line)
+        *lines, rest = chunk.split(b"\r")  # CR executes the line before it
+        for part in lines:
+            line = self._append(part)
             self._line.clear()
             if line:
                 self._execute(line, t)
-        elif b in (0x20, 0x09, 0x0A) or b >= 0x80:
-            pass  # whitespace and line feeds are ignored; so are non-ASCII bytes
-        elif len(self._line) < _MAX_LINE:
-            self._line.append(b & ~0x20 if 0x61 <= b <= 0x7A else b)
+        self._append(rest)
+
+    def _append(self, part: bytes) -> bytes:
+        esc = part.rfind(b"\x1b")
+        if esc >= 0:  # ESC cancels the line in progress
+            self._line.clear()
+            part = part[esc + 1 :]
+        # Whitespace, line feeds and non-ASCII bytes are ignored; letters are case-blind.
+        self._line += part.translate(None, _IGNORED).upper()
+        del self._line[_MAX_LINE:]
+        return bytes(self._line)
 
     def _execute(self, line: bytes, t: float) -> None:
         self.lines_executed += 1
