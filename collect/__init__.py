@@ -1,0 +1,3 @@
+"""Collection: cameras, the synchronised recorder, LeRobot writing and the four-way split."""
+
+SPLITS: tuple[str, ...] = ("unsupervised", "finetune", "proprio", "test")
