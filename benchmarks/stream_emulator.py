@@ -52,8 +52,10 @@ def main() -> None:
             results = [run(baud, args.seconds, flush_each) for _ in range(args.repeats)]
             ratios = [r for r, _ in results]
             mode = "flush each command" if flush_each else "back to back"
-            print(f"{baud:>7} {mode:>18} {results[0][1]:>9} {statistics.median(ratios):>15.3f} "
-                  f"{min(ratios):>6.3f} {max(ratios):>6.3f}")
+            print(
+                f"{baud:>7} {mode:>18} {results[0][1]:>9} {statistics.median(ratios):>15.3f} "
+                f"{min(ratios):>6.3f} {max(ratios):>6.3f}"
+            )
 
 
 if __name__ == "__main__":

@@ -104,8 +104,10 @@ class OpenCVCamera(Camera):
             time.sleep(0.005)
         if self._latest is None:
             self.disconnect()
-            raise CameraError(f"camera {self.name}: {src_v} opened but delivered no frame"
-                              + (f" ({self._error})" if self._error else " within 5 s"))
+            raise CameraError(
+                f"camera {self.name}: {src_v} opened but delivered no frame"
+                + (f" ({self._error})" if self._error else " within 5 s")
+            )
 
     def _run(self) -> None:
         assert self._cap is not None
@@ -157,15 +159,24 @@ class TwinCamera(Camera):
 
     EXPOSURE = 1 / 60  # seconds: how far back motion blur looks
 
-    def __init__(self, name: str, profile: Profile, emulator: SSC32Emulator, clock: Clock,
-                 config: CameraConfig | None = None, realism: Realism | None = None,
-                 seed: int | tuple[int, ...] = 0) -> None:
+    def __init__(
+        self,
+        name: str,
+        profile: Profile,
+        emulator: SSC32Emulator,
+        clock: Clock,
+        config: CameraConfig | None = None,
+        realism: Realism | None = None,
+        seed: int | tuple[int, ...] = 0,
+    ) -> None:
         super().__init__(name)
         config = config or CameraConfig()
         view = config.viewpoint or VIEWPOINTS.get(name)
         if view is None:
-            raise CameraError(f"camera {name}: no twin viewpoint of that name "
-                              f"(known: {', '.join(VIEWPOINTS)}); give a source or a viewpoint")
+            raise CameraError(
+                f"camera {name}: no twin viewpoint of that name "
+                f"(known: {', '.join(VIEWPOINTS)}); give a source or a viewpoint"
+            )
         self.profile, self.emulator, self.clock = profile, emulator, clock
         self.view, self.config, self.realism = view, config, realism
         self.renderer = TwinRenderer(profile, view, config.width, config.height, realism, seed)
@@ -185,7 +196,8 @@ class TwinCamera(Camera):
         before = self.emulator.pulses(t - self.EXPOSURE)
         if 0.0 in now:
             raise CameraError(f"camera {self.name}: the simulated arm has not been positioned yet")
-        image = self.renderer.render(self.profile.physical_from_pulses(now),
-                                     self.profile.physical_from_pulses(before))
+        image = self.renderer.render(
+            self.profile.physical_from_pulses(now), self.profile.physical_from_pulses(before)
+        )
         self._index += 1
         return Frame(image, t, self._index - 1)

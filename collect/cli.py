@@ -14,28 +14,28 @@ from pathlib import Path
 
 os.environ.setdefault("HF_HUB_OFFLINE", "1")  # collection never needs the network
 
-import yaml  # noqa: E402
-from pydantic import ValidationError  # noqa: E402
-from rich.console import Console  # noqa: E402
-from rich.progress import BarColumn, Progress, TextColumn, TimeRemainingColumn  # noqa: E402
-from rich.table import Table  # noqa: E402
+import yaml
+from pydantic import ValidationError
+from rich.console import Console
+from rich.progress import BarColumn, Progress, TextColumn, TimeRemainingColumn
+from rich.table import Table
 
-import al5d  # noqa: E402
-from al5d.cli import fail, friendly_errors  # noqa: E402
-from al5d.config_space import COMPONENTS  # noqa: E402
-from al5d.errors import AL5DError  # noqa: E402
-from al5d.profile import Profile, load_profile  # noqa: E402
-from al5d.robot import AL5D  # noqa: E402
-from al5d.sim import protocol_ssc32sim  # noqa: E402
-from al5d.sim.clock import RealClock, SimClock  # noqa: E402
-from al5d.sim.emulator import SSC32Emulator  # noqa: E402
-from al5d.trajectory import RandomTrajectory  # noqa: E402
-from collect import SPLITS  # noqa: E402
-from collect.cameras import Camera, CameraConfig, CameraError, OpenCVCamera, TwinCamera  # noqa: E402
-from collect.recorder import EpisodeStats, Recorder, check_rate  # noqa: E402
-from collect.split import Manifest, Settings, SplitError  # noqa: E402
-from collect.twin import VIEWPOINTS  # noqa: E402
-from collect.writer import SplitWriter, WriteError, features_for  # noqa: E402
+import al5d
+from al5d.cli import fail, friendly_errors
+from al5d.config_space import COMPONENTS
+from al5d.errors import AL5DError
+from al5d.profile import Profile, load_profile
+from al5d.robot import AL5D
+from al5d.sim import protocol_ssc32sim
+from al5d.sim.clock import RealClock, SimClock
+from al5d.sim.emulator import SSC32Emulator
+from al5d.trajectory import RandomTrajectory
+from collect import SPLITS
+from collect.cameras import Camera, CameraConfig, CameraError, OpenCVCamera, TwinCamera
+from collect.recorder import EpisodeStats, Recorder, check_rate
+from collect.split import Manifest, Settings, SplitError
+from collect.twin import VIEWPOINTS
+from collect.writer import SplitWriter, WriteError, features_for, quiet_libraries
 
 PROG = "al5d-collect"
 
@@ -44,13 +44,18 @@ def build_parser() -> argparse.ArgumentParser:
     ap = argparse.ArgumentParser(
         prog=PROG,
         description="Program the AL5D through random smooth trajectories, record every camera in sync "
-                    "with the robot's state, and write four non-overlapping LeRobot datasets "
-                    "(unsupervised, finetune, proprio, test) under ROOT/NAME/.",
+        "with the robot's state, and write four non-overlapping LeRobot datasets "
+        "(unsupervised, finetune, proprio, test) under ROOT/NAME/.",
     )
     ap.add_argument("--episodes", type=int, default=40, help="total over the four datasets (default 40)")
     ap.add_argument("--cameras", default="side,front", help="which cameras record (default side,front)")
-    ap.add_argument("--camera", action="append", default=[], metavar="NAME=SOURCE",
-                    help="a camera's source: V4L2 index, device path or video file (repeatable)")
+    ap.add_argument(
+        "--camera",
+        action="append",
+        default=[],
+        metavar="NAME=SOURCE",
+        help="a camera's source: V4L2 index, device path or video file (repeatable)",
+    )
     ap.add_argument("--camera-config", metavar="YAML", help="name → {source, width, height, fps, fourcc}")
     ap.add_argument("--resolution", default="640x480", help="recorded size WxH (default 640x480)")
     robot = ap.add_mutually_exclusive_group()
@@ -64,10 +69,16 @@ def build_parser() -> argparse.ArgumentParser:
     ap.add_argument("--root", default="datasets", help="data folder (default datasets)")
     ap.add_argument("--name", help="collection name (default: sim-DATE or al5d-DATE)")
     ap.add_argument("--seed", type=int, default=0, help="episode i depends only on (seed, i)")
-    ap.add_argument("--split-ratios", default="1,1,1,1", help="unsupervised,finetune,proprio,test (default 1,1,1,1)")
+    ap.add_argument(
+        "--split-ratios", default="1,1,1,1", help="unsupervised,finetune,proprio,test (default 1,1,1,1)"
+    )
     ap.add_argument("--resume", action="store_true", help="continue an interrupted collection")
-    ap.add_argument("--on-interrupt", choices=("discard", "finish"), default="discard",
-                    help="Ctrl-C: discard the episode in progress (default) or finish it first")
+    ap.add_argument(
+        "--on-interrupt",
+        choices=("discard", "finish"),
+        default="discard",
+        help="Ctrl-C: discard the episode in progress (default) or finish it first",
+    )
     return ap
 
 
@@ -91,7 +102,9 @@ def parse_ratios(text: str) -> tuple[float, float, float, float]:
     return values  # type: ignore[return-value]
 
 
-def camera_configs(args: argparse.Namespace, names: list[str], size: tuple[int, int]) -> dict[str, CameraConfig]:
+def camera_configs(
+    args: argparse.Namespace, names: list[str], size: tuple[int, int]
+) -> dict[str, CameraConfig]:
     configs: dict[str, CameraConfig] = {}
     if args.camera_config:
         try:
@@ -99,7 +112,9 @@ def camera_configs(args: argparse.Namespace, names: list[str], size: tuple[int, 
             if not isinstance(raw, dict):
                 raise AL5DError(f"{args.camera_config}: expected a mapping of camera name → settings")
             for name, body in raw.items():
-                configs[str(name)] = CameraConfig.model_validate(body if isinstance(body, dict) else {"source": body})
+                configs[str(name)] = CameraConfig.model_validate(
+                    body if isinstance(body, dict) else {"source": body}
+                )
         except OSError as e:
             raise AL5DError(f"--camera-config: cannot read {args.camera_config} ({e.strerror})") from None
         except yaml.YAMLError:
@@ -118,11 +133,15 @@ def camera_configs(args: argparse.Namespace, names: list[str], size: tuple[int, 
         cfg = configs.get(name)
         if cfg is None:
             if not args.sim:
-                raise AL5DError(f"unknown camera {name!r}: give its source with --camera {name}=SOURCE "
-                                "or in --camera-config")
+                raise AL5DError(
+                    f"unknown camera {name!r}: give its source with --camera {name}=SOURCE "
+                    "or in --camera-config"
+                )
             if name not in VIEWPOINTS:
-                raise AL5DError(f"unknown camera {name!r}: the simulated robot has twin cameras "
-                                f"{', '.join(VIEWPOINTS)}; give other cameras a source (--camera {name}=SOURCE)")
+                raise AL5DError(
+                    f"unknown camera {name!r}: the simulated robot has twin cameras "
+                    f"{', '.join(VIEWPOINTS)}; give other cameras a source (--camera {name}=SOURCE)"
+                )
             cfg = CameraConfig()
         out[name] = cfg.model_copy(update={"width": size[0], "height": size[1]})
     return out
@@ -164,7 +183,8 @@ class Interrupts:
 @friendly_errors(PROG)
 def main(argv: Sequence[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
-    console = Console(stderr=False)
+    console = Console(soft_wrap=True)
+    quiet_libraries()
     profile = load_profile(args.profile)
     size = parse_resolution(args.resolution)
     names = [c.strip() for c in args.cameras.split(",") if c.strip()]
@@ -176,9 +196,15 @@ def main(argv: Sequence[str] | None = None) -> int:
         raise AL5DError("--episode-seconds × --fps must give at least one frame")
     configs = camera_configs(args, names, size)
     settings = Settings(
-        episodes=args.episodes, fps=args.fps, episode_seconds=args.episode_seconds, seed=args.seed,
-        split_ratios=parse_ratios(args.split_ratios), cameras=names, resolution=size,
-        profile=profile.name, source="sim" if args.sim else "robot",
+        episodes=args.episodes,
+        fps=args.fps,
+        episode_seconds=args.episode_seconds,
+        seed=args.seed,
+        split_ratios=parse_ratios(args.split_ratios),
+        cameras=names,
+        resolution=size,
+        profile=profile.name,
+        source="sim" if args.sim else "robot",
     )
     name = args.name or f"{'sim' if args.sim else 'al5d'}-{datetime.now():%Y%m%d-%H%M%S}"
     root = Path(args.root)
@@ -192,8 +218,13 @@ def main(argv: Sequence[str] | None = None) -> int:
         if folder.exists():
             raise AL5DError(f"{folder} already exists: use --resume to continue it, or another --name")
         check_writable(root)
-        manifest = Manifest.plan(name, settings, al5d.__version__, cameras={
-            n: c.model_dump(mode="json") for n, c in configs.items()}, baud=baud)
+        manifest = Manifest.plan(
+            name,
+            settings,
+            al5d.__version__,
+            cameras={n: c.model_dump(mode="json") for n, c in configs.items()},
+            baud=baud,
+        )
         Manifest.model_validate(manifest.model_dump())  # the plan fails here, before any folder exists
         folder.mkdir(parents=True)
         manifest.save(folder)
@@ -209,8 +240,9 @@ def main(argv: Sequence[str] | None = None) -> int:
             protocol_ssc32sim.unregister(f"collect-{os.getpid()}")
 
 
-def _connect(args: argparse.Namespace, profile: Profile, baud: int, configs: dict[str, CameraConfig],
-             name: str) -> tuple[AL5D, dict[str, Camera], SSC32Emulator | None]:
+def _connect(
+    args: argparse.Namespace, profile: Profile, baud: int, configs: dict[str, CameraConfig], name: str
+) -> tuple[AL5D, dict[str, Camera], SSC32Emulator | None]:
     emulator = None
     if args.sim:
         real_cams = any(c.source is not None for c in configs.values())
@@ -221,8 +253,10 @@ def _connect(args: argparse.Namespace, profile: Profile, baud: int, configs: dic
     else:
         port = args.port or profile.port
         if "://" not in port and not Path(port).exists():
-            raise AL5DError(f"serial port {port} does not exist (from {'--port' if args.port else 'the profile'}); "
-                            "is the board plugged in? Use --sim for the simulated robot")
+            raise AL5DError(
+                f"serial port {port} does not exist (from {'--port' if args.port else 'the profile'}); "
+                "is the board plugged in? Use --sim for the simulated robot"
+            )
         arm = AL5D.open(profile, port, baud)
     try:
         arm.connect()
@@ -240,8 +274,14 @@ def _connect(args: argparse.Namespace, profile: Profile, baud: int, configs: dic
     return arm, cameras, emulator
 
 
-def _collect(console: Console, arm: AL5D, cameras: dict[str, Camera], manifest: Manifest,
-             folder: Path, args: argparse.Namespace) -> int:
+def _collect(
+    console: Console,
+    arm: AL5D,
+    cameras: dict[str, Camera],
+    manifest: Manifest,
+    folder: Path,
+    args: argparse.Namespace,
+) -> int:
     s = manifest.settings
     w, h = s.resolution
     feats = features_for(list(cameras), h, w, list(COMPONENTS))
@@ -253,58 +293,81 @@ def _collect(console: Console, arm: AL5D, cameras: dict[str, Camera], manifest: 
     n_frames = round(s.fps * s.episode_seconds)
     recorder = Recorder(arm, cameras, s.fps)
     if args.resume:
-        console.print(f"resuming {folder}: {len(manifest.episodes) - len(todo)} of {s.episodes} episodes on disk")
+        console.print(
+            f"resuming {folder}: {len(manifest.episodes) - len(todo)} of {s.episodes} episodes on disk"
+        )
     else:
         console.print(f"collecting {s.episodes} episodes into {folder}")
     late_warnings: list[str] = []
     interrupted = False
     progress = Progress(
-        TextColumn("[bold]episode {task.fields[episode]}"), BarColumn(), TextColumn("{task.completed}/{task.total} frames"),
-        TextColumn("late {task.fields[late]}"), TextColumn("skew p50 {task.fields[skew]} ms"),
-        TextColumn("ETA"), TimeRemainingColumn(), console=console, transient=False,
+        TextColumn("[bold]episode {task.fields[episode]}"),
+        BarColumn(),
+        TextColumn("{task.completed}/{task.total} frames"),
+        TextColumn("late {task.fields[late]}"),
+        TextColumn("skew p50 {task.fields[skew]} ms"),
+        TextColumn("ETA"),
+        TimeRemainingColumn(),
+        console=console,
+        transient=False,
     )
-    with Interrupts(args.on_interrupt) as ints, progress:
-        total = progress.add_task("all", total=len(todo) * n_frames, episode="-", late=0, skew="-")
-        for entry in todo:
-            if ints.requested:
-                interrupted = True
-                break
-            traj = RandomTrajectory(arm.profile, seed=tuple(entry.seed))
-            for i, cam in enumerate(cameras.values()):
-                if isinstance(cam, TwinCamera):
-                    cam.reseed((*entry.seed, i))
-            writer = writers[entry.split]
-            label = f"{entry.episode + 1}/{s.episodes} ({entry.split} #{entry.index})"
-            progress.update(total, episode=label)
+    try:
+        with Interrupts(args.on_interrupt) as ints, progress:
+            total = progress.add_task("all", total=len(todo) * n_frames, episode="-", late=0, skew="-")
+            for entry in todo:
+                if ints.requested:
+                    interrupted = True
+                    break
+                traj = RandomTrajectory(arm.profile, seed=tuple(entry.seed))
+                for i, cam in enumerate(cameras.values()):
+                    if isinstance(cam, TwinCamera):
+                        cam.reseed((*entry.seed, i))
+                writer = writers[entry.split]
+                label = f"{entry.episode + 1}/{s.episodes} ({entry.split} #{entry.index})"
+                progress.update(total, episode=label)
 
-            def tick(i: int, st: EpisodeStats) -> None:
-                progress.update(total, advance=1, late=st.late, skew=f"{st.skew(50):.1f}")
+                def tick(i: int, st: EpisodeStats) -> None:
+                    progress.update(total, advance=1, late=st.late, skew=f"{st.skew(50):.1f}")
 
-            recorder.go_to_start(traj)
-            writer.begin()
-            try:
-                stats = recorder.record(traj, n_frames, writer.add, tick, stop=ints.stop_now)
-            except BaseException:
-                writer.discard()
-                raise
-            if stats.frames < n_frames:
-                writer.discard()
-                interrupted = True
-                break
-            writer.commit(n_frames)
-            if stats.late_fraction > 0.01:
-                late_warnings.append(f"episode {entry.episode}: {stats.late} of {stats.frames} ticks late "
-                                     f"({100 * stats.late_fraction:.1f} %)")
-    arm.safe_stop()
+                recorder.go_to_start(traj)
+                writer.begin()
+                try:
+                    stats = recorder.record(traj, n_frames, writer.add, tick, stop=ints.stop_now)
+                except BaseException:
+                    writer.discard()
+                    raise
+                if stats.frames < n_frames:
+                    writer.discard()
+                    interrupted = True
+                    break
+                writer.commit(n_frames)
+                if stats.late_fraction > 0.01:
+                    late_warnings.append(
+                        f"episode {entry.episode}: {stats.late} of {stats.frames} ticks late "
+                        f"({100 * stats.late_fraction:.1f} %)"
+                    )
+    finally:
+        _stop_safely(console, arm)
     _summary(console, writers, manifest, late_warnings)
     if interrupted:
-        console.print(f"interrupted: every finished episode is saved; continue with: {PROG} --resume "
-                      f"--name {manifest.name} --root {args.root} (and the same settings)")
+        console.print(
+            f"interrupted: every finished episode is saved; continue with: {PROG} --resume "
+            f"--name {manifest.name} --root {args.root} (and the same settings)"
+        )
         return 130
     return 0
 
 
-def _summary(console: Console, writers: dict[str, SplitWriter], manifest: Manifest, warnings: list[str]) -> None:
+def _stop_safely(console: Console, arm: AL5D) -> None:
+    try:
+        arm.safe_stop()
+    except AL5DError as e:
+        console.print(f"[yellow]warning:[/] could not stop the arm safely: {e}")
+
+
+def _summary(
+    console: Console, writers: dict[str, SplitWriter], manifest: Manifest, warnings: list[str]
+) -> None:
     table = Table(title=f"{manifest.name}")
     for col in ("split", "episodes", "planned", "path"):
         table.add_column(col)
@@ -322,7 +385,9 @@ def run() -> int:
         return main()
     except (WriteError, OSError) as e:
         if getattr(e, "errno", None) == errno.ENOSPC or "No space left" in str(e):
-            return fail(f"the disk is full: {e}; every finished episode is safe, free space and use --resume", PROG)
+            return fail(
+                f"the disk is full: {e}; every finished episode is safe, free space and use --resume", PROG
+            )
         return fail(str(e), PROG)
     except (CameraError, SplitError) as e:
         return fail(str(e), PROG)

@@ -12,14 +12,14 @@ from pathlib import Path
 
 os.environ.setdefault("HF_HUB_OFFLINE", "1")  # only ``push`` may go online, and it says so
 
-import numpy as np  # noqa: E402
-from rich.console import Console  # noqa: E402
-from rich.table import Table  # noqa: E402
+import numpy as np
+from rich.console import Console
+from rich.table import Table
 
-from al5d.cli import fail, friendly_errors  # noqa: E402
-from al5d.errors import AL5DError  # noqa: E402
-from collect import SPLITS  # noqa: E402
-from collect.split import Manifest, SplitError  # noqa: E402
+from al5d.cli import fail, friendly_errors
+from al5d.errors import AL5DError
+from collect import SPLITS
+from collect.split import Manifest, SplitError
 
 PROG = "al5d-datasets"
 
@@ -39,12 +39,17 @@ def build_parser() -> argparse.ArgumentParser:
     m.add_argument("sources", nargs="+", help="a demonstration folder, or a folder of them")
     m.add_argument("--name", required=True)
     m.add_argument("--root", default="datasets")
-    m.add_argument("--split", action="append", default=[], metavar="SPLIT=DEMO[,DEMO...]",
-                   help="put these demonstrations in SPLIT (repeatable); the rest: see docs/collect.md")
+    m.add_argument(
+        "--split",
+        action="append",
+        default=[],
+        metavar="SPLIT=DEMO[,DEMO...]",
+        help="put these demonstrations in SPLIT (repeatable); the rest: see docs/collect.md",
+    )
     return ap
 
 
-def open_split(folder: Path, split: str, name: str):  # noqa: ANN201 - LeRobotDataset
+def open_split(folder: Path, split: str, name: str):
     from lerobot.datasets.lerobot_dataset import LeRobotDataset
 
     path = folder / split
@@ -59,7 +64,7 @@ def _load(folder: Path) -> Manifest:
     return Manifest.load(folder)
 
 
-def _frame_hashes(ds) -> tuple[list[str], dict[int, str]]:  # noqa: ANN001
+def _frame_hashes(ds) -> tuple[list[str], dict[int, str]]:
     """Per-row hashes of the numeric features, and per-episode hashes of the first image."""
     table = ds.hf_dataset.with_format("numpy")
     keys = [k for k in ("observation.state", "action", "pulses") if k in table.column_names]
@@ -83,8 +88,19 @@ def verify(folder: Path, console: Console) -> int:
     seen_rows: dict[str, str] = {}
     seen_imgs: dict[str, str] = {}
     table = Table(title=f"{manifest.name}: coverage (bins of ten touched per component) and sync")
-    for col in ("split", "episodes", "frames", "height", "distance", "heading", "wrist_angle",
-                "wrist_rot.", "gripper", "skew p50/p99 ms", "late ticks"):
+    for col in (
+        "split",
+        "episodes",
+        "frames",
+        "height",
+        "distance",
+        "heading",
+        "wrist_angle",
+        "wrist_rot.",
+        "gripper",
+        "skew p50/p99 ms",
+        "late ticks",
+    ):
         table.add_column(col, justify="right")
     for split in SPLITS:
         ds = open_split(folder, split, manifest.name)
@@ -120,16 +136,20 @@ def verify(folder: Path, console: Console) -> int:
         for p in problems:
             console.print(f"[red]overlap:[/] {p}")
         return fail(f"{folder}: {len(problems)} problem(s) found", PROG)
-    console.print(f"[green]ok:[/] {len(seen_rows)} frames in four datasets, no episode or frame in two of them")
+    console.print(
+        f"[green]ok:[/] {len(seen_rows)} frames in four datasets, no episode or frame in two of them"
+    )
     return 0
 
 
 def info(folder: Path, console: Console) -> int:
     manifest = _load(folder)
     s = manifest.settings
-    console.print(f"[bold]{manifest.name}[/]  source {s.source} · profile {s.profile} · {s.fps} fps · "
-                  f"{s.resolution[0]}x{s.resolution[1]} · cameras {', '.join(s.cameras)} · "
-                  f"made {manifest.created} with al5d-proprio {manifest.tool_version}")
+    console.print(
+        f"[bold]{manifest.name}[/]  source {s.source} · profile {s.profile} · {s.fps} fps · "
+        f"{s.resolution[0]}x{s.resolution[1]} · cameras {', '.join(s.cameras)} · "
+        f"made {manifest.created} with al5d-proprio {manifest.tool_version}"
+    )
     table = Table()
     for col in ("split", "episodes", "planned", "frames", "features"):
         table.add_column(col)
@@ -140,8 +160,11 @@ def info(folder: Path, console: Console) -> int:
             table.add_row(split, "0", str(planned), "0", "-")
             continue
         meta = json.loads((path / "meta" / "info.json").read_text())
-        feats = ", ".join(k for k in meta["features"] if not k.startswith(("index", "frame_index", "episode_index",
-                                                                            "task_index", "timestamp")))
+        feats = ", ".join(
+            k
+            for k in meta["features"]
+            if not k.startswith(("index", "frame_index", "episode_index", "task_index", "timestamp"))
+        )
         table.add_row(split, str(meta["total_episodes"]), str(planned), str(meta["total_frames"]), feats)
     console.print(table)
     return 0
@@ -155,8 +178,10 @@ def push(folder: Path, repo_id: str, private: bool, console: Console) -> int:
         if not (folder / split).exists():
             raise AL5DError(f"{folder} has no {split} dataset: nothing was pushed")
     if os.environ.get("HF_HUB_OFFLINE") not in (None, "", "0") and os.environ.get("AL5D_PUSH_ONLINE") != "1":
-        raise AL5DError("offline (HF_HUB_OFFLINE is set): nothing was pushed; "
-                        "run with AL5D_PUSH_ONLINE=1 HF_HUB_OFFLINE=0 on a machine that reaches the Hub")
+        raise AL5DError(
+            "offline (HF_HUB_OFFLINE is set): nothing was pushed; "
+            "run with AL5D_PUSH_ONLINE=1 HF_HUB_OFFLINE=0 on a machine that reaches the Hub"
+        )
     import socket
 
     try:
@@ -184,13 +209,20 @@ def import_cmd(args: argparse.Namespace, console: Console) -> int:
     for spec in args.split:
         split, sep, demos = spec.partition("=")
         if not sep or split not in SPLITS or not demos:
-            raise AL5DError(f"--split {spec!r}: expected SPLIT=DEMO[,DEMO...] with SPLIT one of {', '.join(SPLITS)}")
+            raise AL5DError(
+                f"--split {spec!r}: expected SPLIT=DEMO[,DEMO...] with SPLIT one of {', '.join(SPLITS)}"
+            )
         for d in demos.split(","):
             if d in named and named[d] != split:
                 raise AL5DError(f"--split puts {d} in both {named[d]} and {split}")
             named[d] = split
-    manifest = import_demos([Path(s) for s in args.sources], Path(args.root), args.name, named,
-                            on_demo=lambda d, s, n: console.print(f"{d} → {s} ({n} frames)"))
+    manifest = import_demos(
+        [Path(s) for s in args.sources],
+        Path(args.root),
+        args.name,
+        named,
+        on_demo=lambda d, s, n: console.print(f"{d} → {s} ({n} frames)"),
+    )
     console.print(f"imported {len(manifest.episodes)} demonstrations into {Path(args.root) / args.name}")
     return 0
 
@@ -198,7 +230,10 @@ def import_cmd(args: argparse.Namespace, console: Console) -> int:
 @friendly_errors(PROG)
 def main(argv: Sequence[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
-    console = Console()
+    console = Console(soft_wrap=True)
+    from collect.writer import quiet_libraries
+
+    quiet_libraries()
     if args.command == "verify":
         return verify(Path(args.collection), console)
     if args.command == "info":

@@ -54,8 +54,9 @@ def assign_demos(demos: list[Path], named: dict[str, str]) -> dict[str, str]:
     names = [d.name for d in demos]
     for demo in named:
         if demo not in names:
-            raise ImportError_(f"--split names {demo!r}, which is not among the demonstrations "
-                               f"({', '.join(names)})")
+            raise ImportError_(
+                f"--split names {demo!r}, which is not among the demonstrations ({', '.join(names)})"
+            )
     out = dict(named)
     rest = [n for n in sorted(names) if n not in out]
     empty = [s for s in SPLITS if s not in out.values()]
@@ -64,13 +65,16 @@ def assign_demos(demos: list[Path], named: dict[str, str]) -> dict[str, str]:
         out[n] = order[i % len(order)]
     missing = [s for s in SPLITS if s not in out.values()]
     if missing:
-        raise ImportError_(f"{len(names)} demonstrations leave {', '.join(missing)} empty: "
-                           "each of the four datasets needs at least one")
+        raise ImportError_(
+            f"{len(names)} demonstrations leave {', '.join(missing)} empty: "
+            "each of the four datasets needs at least one"
+        )
     return out
 
 
 def read_demo(folder: Path) -> tuple[np.ndarray, dict[str, Path]]:
     """Physical labels (N × 6) and each camera's video, after checking they agree."""
+
     def load(name: str) -> object:
         path = folder / name
         if not path.exists():
@@ -92,7 +96,9 @@ def read_demo(folder: Path) -> tuple[np.ndarray, dict[str, Path]]:
     try:
         labels = np.array([[float(a["rc-position-target"][c]) for c in COMPONENTS] for a in actions])
     except (KeyError, TypeError, ValueError):
-        raise ImportError_(f"{folder.name}: a frame of _action.yaml lacks rc-position-target values") from None
+        raise ImportError_(
+            f"{folder.name}: a frame of _action.yaml lacks rc-position-target values"
+        ) from None
     videos = {}
     for cam in meta["cameras"]:
         path = folder / f"video_{cam}.mp4"
@@ -107,8 +113,9 @@ def read_demo(folder: Path) -> tuple[np.ndarray, dict[str, Path]]:
     return labels, videos
 
 
-def import_demos(sources: list[Path], root: Path, name: str, named: dict[str, str],
-                 on_demo: object = None) -> Manifest:
+def import_demos(
+    sources: list[Path], root: Path, name: str, named: dict[str, str], on_demo: object = None
+) -> Manifest:
     demos = find_demos(sources)
     assignment = assign_demos(demos, named)
     parsed = {d.name: read_demo(d) for d in demos}  # every check passes before anything is written
@@ -120,11 +127,25 @@ def import_demos(sources: list[Path], root: Path, name: str, named: dict[str, st
     folder.mkdir(parents=True)
     feats = features_for(cams, 256, 256, list(COMPONENTS), with_robot_extras=False)
     writers = {sp: SplitWriter(folder / sp, f"local/{name}_{sp}", FPS, feats) for sp in SPLITS}
-    settings = Settings(episodes=len(demos), fps=FPS, episode_seconds=0.0, seed=0,
-                        split_ratios=(0, 0, 0, 0), cameras=cams, resolution=(256, 256),
-                        profile="ucf", source="import")
-    manifest = Manifest(name=name, settings=settings, episodes=[], tool_version=al5d.__version__,
-                        created=_now(), extra={"demos": {}})
+    settings = Settings(
+        episodes=len(demos),
+        fps=FPS,
+        episode_seconds=0.0,
+        seed=0,
+        split_ratios=(0, 0, 0, 0),
+        cameras=cams,
+        resolution=(256, 256),
+        profile="ucf",
+        source="import",
+    )
+    manifest = Manifest(
+        name=name,
+        settings=settings,
+        episodes=[],
+        tool_version=al5d.__version__,
+        created=_now(),
+        extra={"demos": {}},
+    )
     index = dict.fromkeys(SPLITS, 0)
     for i, demo in enumerate(sorted(demos, key=lambda d: (SPLITS.index(assignment[d.name]), d.name))):
         labels, videos = parsed[demo.name]

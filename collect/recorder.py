@@ -33,8 +33,10 @@ def check_rate(fps: int, baud: int) -> None:
     if need > 1.0 / fps:
         best = int(1.0 / need)
         hint = " or use 115200 baud (--baud 115200, and set the board to it)" if baud < 115200 else ""
-        raise RateError(f"--fps {fps} is more than {baud} baud can carry: a move plus a readback takes "
-                        f"{need * 1000:.0f} ms a tick; use --fps {best} or lower{hint}")
+        raise RateError(
+            f"--fps {fps} is more than {baud} baud can carry: a move plus a readback takes "
+            f"{need * 1000:.0f} ms a tick; use --fps {best} or lower{hint}"
+        )
 
 
 @dataclass
@@ -67,9 +69,14 @@ class Recorder:
         seconds = max(abs(a - b) / v for a, b, v in zip(start, here, lim, strict=True))
         self.arm.move_to(start, time_ms=int(min(65535, max(500, seconds * 1000))))
 
-    def record(self, trajectory: RandomTrajectory, n_frames: int,
-               add: Callable[[dict], None], on_tick: Callable[[int, EpisodeStats], None] | None = None,
-               stop: Callable[[], bool] | None = None) -> EpisodeStats:
+    def record(
+        self,
+        trajectory: RandomTrajectory,
+        n_frames: int,
+        add: Callable[[dict], None],
+        on_tick: Callable[[int, EpisodeStats], None] | None = None,
+        stop: Callable[[], bool] | None = None,
+    ) -> EpisodeStats:
         profile, clock = self.arm.profile, self.clock
         stats = EpisodeStats()
         t0 = clock.now()
@@ -83,8 +90,16 @@ class Recorder:
             frames = {name: cam.read() for name, cam in self.cameras.items()}
             state = profile.normalize(profile.physical_from_pulses(pulses))
             times = {"robot": t_robot - t0, **{n: f.t - t0 for n, f in frames.items()}}
-            add(as_frame(state, profile.normalize(target), {n: f.image for n, f in frames.items()},
-                         TASK, np.array(pulses, float), times))
+            add(
+                as_frame(
+                    state,
+                    profile.normalize(target),
+                    {n: f.image for n, f in frames.items()},
+                    TASK,
+                    np.array(pulses, float),
+                    times,
+                )
+            )
             stats.frames += 1
             stats.skew_ms += [(f.t - t_robot) * 1000 for f in frames.values()]
             deadline = t0 + (i + 1) / self.fps

@@ -24,8 +24,10 @@ class SplitError(AL5DError):
 def allocate(episodes: int, ratios: tuple[float, ...]) -> dict[str, int]:
     """Episodes per split by largest remainder, at least one each."""
     if len(ratios) != len(SPLITS) or any(r < 0 for r in ratios) or sum(ratios) <= 0:
-        raise SplitError(f"--split-ratios needs four non-negative numbers ({','.join(SPLITS)}), "
-                         f"got {','.join(f'{r:g}' for r in ratios)}")
+        raise SplitError(
+            f"--split-ratios needs four non-negative numbers ({','.join(SPLITS)}), "
+            f"got {','.join(f'{r:g}' for r in ratios)}"
+        )
     if episodes < len(SPLITS):
         raise SplitError(f"--episodes {episodes}: the four datasets need at least one episode each (4)")
     quota = np.array(ratios, float) / sum(ratios) * episodes
@@ -84,8 +86,14 @@ class Manifest(BaseModel):
         for i, s in enumerate(splits):
             entries.append(EpisodeEntry(episode=i, split=s, index=seen[s], seed=[settings.seed, i]))
             seen[s] += 1
-        return cls(name=name, settings=settings, episodes=entries, tool_version=tool_version,
-                   created=datetime.now(UTC).isoformat(timespec="seconds"), extra=extra)
+        return cls(
+            name=name,
+            settings=settings,
+            episodes=entries,
+            tool_version=tool_version,
+            created=datetime.now(UTC).isoformat(timespec="seconds"),
+            extra=extra,
+        )
 
     def save(self, folder: Path) -> None:
         tmp = folder / f".{MANIFEST}.tmp"

@@ -66,8 +66,14 @@ class _Face:
 class _Scene:
     faces: list[_Face] = field(default_factory=list)
 
-    def box(self, origin: np.ndarray, axes: np.ndarray, size: tuple[float, float, float],
-            rgb: tuple[int, int, int], markers: tuple[int | None, int | None] = (None, None)) -> None:
+    def box(
+        self,
+        origin: np.ndarray,
+        axes: np.ndarray,
+        size: tuple[float, float, float],
+        rgb: tuple[int, int, int],
+        markers: tuple[int | None, int | None] = (None, None),
+    ) -> None:
         """A box from ``origin`` along axes[0] (length), centred on axes[1] and axes[2].
 
         ``markers`` go on the two faces normal to ±axes[1] (the link's sides).
@@ -88,8 +94,9 @@ class _Scene:
         quad([(1, -1, -1), (1, -1, 1), (1, 1, 1), (1, 1, -1)])  # far end
         quad([(-1, -1, -1), (-1, 1, -1), (-1, 1, 1), (-1, -1, 1)])  # near end
 
-    def prism(self, z0: float, z1: float, radius: float, sides: int, rgb: tuple[int, int, int],
-              yaw: float = 0.0) -> None:
+    def prism(
+        self, z0: float, z1: float, radius: float, sides: int, rgb: tuple[int, int, int], yaw: float = 0.0
+    ) -> None:
         ang = yaw + np.arange(sides) * 2 * np.pi / sides
         ring = np.stack([radius * np.cos(ang), radius * np.sin(ang)], axis=1)
         lo = np.column_stack([ring, np.full(sides, z0)])
@@ -122,8 +129,13 @@ def arm_scene(profile: Profile, physical: np.ndarray) -> _Scene:
     rz = _rot_z(yaw)
     fwd, left, up = rz @ np.array([1.0, 0, 0]), rz @ np.array([0, 1.0, 0]), np.array([0, 0, 1.0])
     pivot = np.array([0, 0, links.base_height])
-    sc.box(np.array([0, 0, 1.9]), np.array([up, left, fwd]), (links.base_height - 1.9 + 0.4, 2.2, 1.6),
-           DARK, (8, 9))  # shoulder bracket
+    sc.box(
+        np.array([0, 0, 1.9]),
+        np.array([up, left, fwd]),
+        (links.base_height - 1.9 + 0.4, 2.2, 1.6),
+        DARK,
+        (8, 9),
+    )  # shoulder bracket
     ik = kinematics.inverse(height, distance, wrist_angle, links.humerus, links.ulna)
     s = math.radians(ik.shoulder)
     u_dir = math.radians(ik.shoulder + ik.elbow - 180.0)
@@ -158,8 +170,15 @@ def arm_scene(profile: Profile, physical: np.ndarray) -> _Scene:
 class TwinRenderer:
     """Renders RGB frames of the twin for one viewpoint and resolution."""
 
-    def __init__(self, profile: Profile, view: Viewpoint, width: int = 640, height: int = 480,
-                 realism: Realism | None = None, seed: int | tuple[int, ...] = 0) -> None:
+    def __init__(
+        self,
+        profile: Profile,
+        view: Viewpoint,
+        width: int = 640,
+        height: int = 480,
+        realism: Realism | None = None,
+        seed: int | tuple[int, ...] = 0,
+    ) -> None:
         self.profile, self.view, self.width, self.height = profile, view, width, height
         self.realism = realism if realism is not None else Realism()
         self.rng = np.random.default_rng(np.random.SeedSequence(seed))
@@ -181,8 +200,9 @@ class TwinRenderer:
         v = self.view
         az, el = math.radians(v.azimuth), math.radians(v.elevation)
         target = np.array(v.target)
-        eye = target + v.distance * np.array([math.cos(el) * math.cos(az), math.cos(el) * math.sin(az),
-                                              math.sin(el)])
+        eye = target + v.distance * np.array(
+            [math.cos(el) * math.cos(az), math.cos(el) * math.sin(az), math.sin(el)]
+        )
         z = self._unit(target - eye)  # camera looks along +z
         x = self._unit(np.cross(z, np.array([0, 0, 1.0])))
         if not np.all(np.isfinite(x)):
@@ -307,11 +327,13 @@ class TwinRenderer:
         src = np.float32([[0, 0], [s, 0], [s, s], [0, s]])
         H = cv2.getPerspectiveTransform(src, (uv - [x0, y0]).astype(np.float32))
         roi = img[y0:y1, x0:x1]
-        cv2.warpPerspective(tile, H, (x1 - x0, y1 - y0), dst=roi, flags=cv2.INTER_LINEAR,
-                            borderMode=cv2.BORDER_TRANSPARENT)
+        cv2.warpPerspective(
+            tile, H, (x1 - x0, y1 - y0), dst=roi, flags=cv2.INTER_LINEAR, borderMode=cv2.BORDER_TRANSPARENT
+        )
 
-    def _blur(self, img: np.ndarray, now: np.ndarray, before: np.ndarray,
-              bbox: tuple[int, int, int, int]) -> None:
+    def _blur(
+        self, img: np.ndarray, now: np.ndarray, before: np.ndarray, bbox: tuple[int, int, int, int]
+    ) -> None:
         # Blur along the image motion of the gripper's tip over the exposure.
         tip = []
         for q in (now, before):
@@ -326,8 +348,13 @@ class TwinRenderer:
         kernel = np.zeros((k, k), np.float32)
         c = (k - 1) / 2
         ang = math.atan2(d[1], d[0])
-        cv2.line(kernel, (round(c - c * math.cos(ang)), round(c - c * math.sin(ang))),
-                 (round(c + c * math.cos(ang)), round(c + c * math.sin(ang))), 1.0, 1)
+        cv2.line(
+            kernel,
+            (round(c - c * math.cos(ang)), round(c - c * math.sin(ang))),
+            (round(c + c * math.cos(ang)), round(c + c * math.sin(ang))),
+            1.0,
+            1,
+        )
         kernel /= kernel.sum()
         x0, y0, x1, y1 = bbox
         img[y0:y1, x0:x1] = cv2.filter2D(img[y0:y1, x0:x1], -1, kernel)

@@ -26,14 +26,18 @@ class WriteError(OSError):
     """Writing a split failed (disk full, unwritable root, ...); earlier episodes are intact."""
 
 
-def features_for(cameras: list[str], height: int, width: int, names: list[str],
-                 with_robot_extras: bool = True) -> dict[str, dict[str, Any]]:
+def features_for(
+    cameras: list[str], height: int, width: int, names: list[str], with_robot_extras: bool = True
+) -> dict[str, dict[str, Any]]:
     """The collection's LeRobot features. Bookkeeping stays outside ``observation.*``."""
     vec = {"dtype": "float32", "shape": (6,), "names": list(names)}
     feats: dict[str, dict[str, Any]] = {"observation.state": dict(vec), "action": dict(vec)}
     for cam in cameras:
-        feats[f"observation.images.{cam}"] = {"dtype": "video", "shape": (height, width, 3),
-                                              "names": ["height", "width", "channels"]}
+        feats[f"observation.images.{cam}"] = {
+            "dtype": "video",
+            "shape": (height, width, 3),
+            "names": ["height", "width", "channels"],
+        }
     if with_robot_extras:
         feats["pulses"] = {"dtype": "float32", "shape": (6,), "names": [f"ch{i}" for i in range(6)]}
         feats["time.robot"] = {"dtype": "float32", "shape": (1,), "names": None}
@@ -45,8 +49,15 @@ def features_for(cameras: list[str], height: int, width: int, names: list[str],
 class SplitWriter:
     """Appends whole episodes to the LeRobot dataset at ``path`` (a symlink it manages)."""
 
-    def __init__(self, path: Path, repo_id: str, fps: int, features: dict[str, dict[str, Any]],
-                 robot_type: str = "al5d", vcodec: str = "h264") -> None:
+    def __init__(
+        self,
+        path: Path,
+        repo_id: str,
+        fps: int,
+        features: dict[str, dict[str, Any]],
+        robot_type: str = "al5d",
+        vcodec: str = "h264",
+    ) -> None:
         self.path = Path(path)
         self.repo_id, self.fps, self.features = repo_id, fps, features
         self.robot_type, self.vcodec = robot_type, vcodec
@@ -82,7 +93,7 @@ class SplitWriter:
 
     # -- one episode -------------------------------------------------------------------
     def begin(self) -> None:
-        _quiet()
+        quiet_libraries()
         from lerobot.datasets.lerobot_dataset import LeRobotDataset
 
         cur = self.current()
@@ -95,15 +106,25 @@ class SplitWriter:
         try:
             if cur is None:
                 self._dataset = LeRobotDataset.create(
-                    self.repo_id, self.fps, self.features, root=staging, robot_type=self.robot_type,
-                    use_videos=True, vcodec=self.vcodec, streaming_encoding=True,
+                    self.repo_id,
+                    self.fps,
+                    self.features,
+                    root=staging,
+                    robot_type=self.robot_type,
+                    use_videos=True,
+                    vcodec=self.vcodec,
+                    streaming_encoding=True,
                     encoder_queue_maxsize=100_000,
                 )
             else:
                 _link_copy(cur, staging)
                 self._dataset = LeRobotDataset(
-                    self.repo_id, root=staging, video_backend="pyav", vcodec=self.vcodec,
-                    streaming_encoding=True, encoder_queue_maxsize=100_000,
+                    self.repo_id,
+                    root=staging,
+                    video_backend="pyav",
+                    vcodec=self.vcodec,
+                    streaming_encoding=True,
+                    encoder_queue_maxsize=100_000,
                 )
         except OSError as e:
             self.discard()
@@ -112,8 +133,8 @@ class SplitWriter:
     def add(self, frame: dict[str, Any]) -> None:
         try:
             self._dataset.add_frame(frame)
-        except OSError as e:
-            raise WriteError(f"writing {self.path} failed: {e}") from None
+        except (OSError, RuntimeError) as e:
+            raise WriteError(f"writing {self.path} failed: {_one_line(e)}") from None
 
     def commit(self, expected_frames: int) -> Path:
         """Save, finalize, check, and switch the split to the new version atomically."""
@@ -132,12 +153,9 @@ class SplitWriter:
             old = self.current()
             os.replace(tmp, self.path)
             _fsync_dir(self.path.parent)
-        except OSError as e:
+        except Exception as e:  # lerobot's encoder threads raise RuntimeError for I/O faults too
             self.discard()
-            raise WriteError(f"saving an episode to {self.path} failed: {e}") from None
-        except Exception:
-            self.discard()
-            raise
+            raise WriteError(f"saving an episode to {self.path} failed: {_one_line(e)}") from None
         self._staging = None
         if old is not None and old != staging:
             shutil.rmtree(old, ignore_errors=True)
@@ -150,7 +168,7 @@ class SplitWriter:
             try:
                 if getattr(ds, "_streaming_encoder", None) is not None:
                     ds._streaming_encoder.cancel_episode()
-            except Exception:  # noqa: BLE001 - best effort while throwing the episode away
+            except Exception:
                 pass
         if self._staging is not None:
             shutil.rmtree(self._staging, ignore_errors=True)
@@ -172,8 +190,9 @@ def check_last_episode(root: Path, expected: int) -> None:
         raise FrameCountError(f"{root}: no episode metadata after saving")
     last = eps.sort_values("episode_index").iloc[-1]
     if int(last["length"]) != expected:
-        raise FrameCountError(f"episode {int(last['episode_index'])} has {int(last['length'])} rows, "
-                              f"expected {expected}")
+        raise FrameCountError(
+            f"episode {int(last['episode_index'])} has {int(last['length'])} rows, expected {expected}"
+        )
     import json
 
     info = json.loads((root / "meta" / "info.json").read_text())
@@ -187,18 +206,28 @@ def check_last_episode(root: Path, expected: int) -> None:
             stream = c.streams.video[0]
             n = sum(1 for f in c.decode(stream) if f.time is not None and t0 - 1e-4 <= f.time < t1 - 1e-4)
         if n != expected:
-            raise FrameCountError(f"{key}: the video of episode {int(last['episode_index'])} holds {n} "
-                                  f"frames, the episode has {expected} rows")
+            raise FrameCountError(
+                f"{key}: the video of episode {int(last['episode_index'])} holds {n} "
+                f"frames, the episode has {expected} rows"
+            )
 
 
-def _quiet() -> None:
+def _one_line(e: BaseException) -> str:
+    return " ".join(str(e).split()) or type(e).__name__
+
+
+def quiet_libraries() -> None:
     """libx264's statistics and HF datasets' progress bars would drown the live display."""
     import av
+    import lerobot.utils.utils as lerobot_utils
+
     import datasets
 
     av.logging.set_level(av.logging.ERROR)
     av.logging.set_libav_level(av.logging.ERROR)  # encoder threads log natively
     datasets.disable_progress_bars()
+    # lerobot's SuppressProgressBars turns HF's bars back on when it exits; keep them off.
+    lerobot_utils.enable_progress_bar = datasets.disable_progress_bars
 
 
 def _link_copy(src: Path, dst: Path) -> None:
@@ -233,8 +262,14 @@ def _fsync_dir(path: Path) -> None:
         os.close(fd)
 
 
-def as_frame(state: np.ndarray, action: np.ndarray, images: dict[str, np.ndarray], task: str,
-             pulses: np.ndarray | None = None, times: dict[str, float] | None = None) -> dict[str, Any]:
+def as_frame(
+    state: np.ndarray,
+    action: np.ndarray,
+    images: dict[str, np.ndarray],
+    task: str,
+    pulses: np.ndarray | None = None,
+    times: dict[str, float] | None = None,
+) -> dict[str, Any]:
     frame: dict[str, Any] = {
         "observation.state": np.asarray(state, np.float32),
         "action": np.asarray(action, np.float32),

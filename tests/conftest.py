@@ -39,3 +39,23 @@ def sim_pty(tmp_path: Path) -> Iterator[tuple[str, Path, subprocess.Popen[str]]]
     yield path, transcript, proc
     proc.terminate()
     proc.wait(timeout=10)
+
+
+def write_video(path: Path, frames: int, fps: int = 30) -> Path:
+    """A 160×120 mp4 whose frame k has brightness 4k mod 256 and its number (OpenCV-written)."""
+    import cv2
+    import numpy as np
+
+    out = cv2.VideoWriter(str(path), cv2.VideoWriter_fourcc(*"mp4v"), fps, (160, 120))
+    for k in range(frames):
+        frame = np.full((120, 160, 3), 4 * k % 256, np.uint8)
+        cv2.putText(frame, str(k), (10, 60), cv2.FONT_HERSHEY_SIMPLEX, 1, (255, 255, 255), 2)
+        out.write(frame)
+    out.release()
+    return path
+
+
+@pytest.fixture(scope="session")
+def short_video(tmp_path_factory) -> Path:
+    """12 s at 30 fps: outlasts a first episode, not a whole collection."""
+    return write_video(tmp_path_factory.mktemp("video") / "short.mp4", 360)

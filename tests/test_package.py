@@ -5,8 +5,10 @@ from tests.conftest import ROOT
 
 
 def test_import_al5d_is_light():
-    code = ("import sys, al5d, al5d.driver, al5d.robot, al5d.jog, al5d.trajectory; "
-            "print([m for m in ('torch', 'lerobot', 'cv2') if m in sys.modules])")
+    code = (
+        "import sys, al5d, al5d.driver, al5d.robot, al5d.jog, al5d.trajectory; "
+        "print([m for m in ('torch', 'lerobot', 'cv2') if m in sys.modules])"
+    )
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert out.stdout.strip() == "[]"
 
