@@ -49,18 +49,16 @@ def find_demos(sources: list[Path]) -> list[Path]:
 
 
 def assign_demos(demos: list[Path], named: dict[str, str]) -> dict[str, str]:
-    """Demo name → split. Named ones as given; the rest in name order round-robin over the
-    splits, filling the splits that got none first (documented in docs/collect.md)."""
+    """Demo name → split. Named ones as given. The rest, in name order, go round-robin
+    over the splits no ``--split`` names (over all four if every split is named)."""
     names = [d.name for d in demos]
     for demo in named:
         if demo not in names:
-            raise ImportError_(
-                f"--split names {demo!r}, which is not among the demonstrations ({', '.join(names)})"
-            )
+            raise ImportError_(f"--split names {demo!r}, which is not among the demonstrations "
+                               f"({', '.join(names)})")
     out = dict(named)
     rest = [n for n in sorted(names) if n not in out]
-    empty = [s for s in SPLITS if s not in out.values()]
-    order = empty + [s for s in SPLITS if s not in empty]
+    order = [s for s in SPLITS if s not in out.values()] or list(SPLITS)
     for i, n in enumerate(rest):
         out[n] = order[i % len(order)]
     missing = [s for s in SPLITS if s not in out.values()]

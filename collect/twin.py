@@ -267,6 +267,7 @@ class TwinRenderer:
             self._blur(img, physical, previous, bbox)
         gain = 1.0 + self.rng.normal(0, r.exposure_jitter) if r.exposure_jitter else 1.0
         if r.noise or gain != 1.0:
+            cv2.setRNGSeed(int(self.rng.integers(2**31)))  # OpenCV's RNG is global: seed it
             cv2.randn(self._noise, 0, r.noise)
             img = cv2.convertScaleAbs(img, alpha=gain)
             img = cv2.add(img, self._noise, dtype=cv2.CV_8U) if r.noise else img

@@ -41,14 +41,14 @@ def sim_pty(tmp_path: Path) -> Iterator[tuple[str, Path, subprocess.Popen[str]]]
     proc.wait(timeout=10)
 
 
-def write_video(path: Path, frames: int, fps: int = 30) -> Path:
+def write_video(path: Path, frames: int, fps: int = 30, shift: int = 0) -> Path:
     """A 160×120 mp4 whose frame k has brightness 4k mod 256 and its number (OpenCV-written)."""
     import cv2
     import numpy as np
 
     out = cv2.VideoWriter(str(path), cv2.VideoWriter_fourcc(*"mp4v"), fps, (160, 120))
     for k in range(frames):
-        frame = np.full((120, 160, 3), 4 * k % 256, np.uint8)
+        frame = np.full((120, 160, 3), (4 * k + shift) % 256, np.uint8)
         cv2.putText(frame, str(k), (10, 60), cv2.FONT_HERSHEY_SIMPLEX, 1, (255, 255, 255), 2)
         out.write(frame)
     out.release()
