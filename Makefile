@@ -14,8 +14,11 @@ $(STAMP): pyproject.toml
 	$(PY) -m pip install -q -e ".[dev]"
 	@touch $@
 
+# A short simulated collection into datasets/demo (replaced on each run), then its check.
 demo: $(STAMP)
-	$(VENV)/bin/al5d-jog --sim --profile ucf --random 10
+	rm -rf datasets/demo
+	$(VENV)/bin/al5d-collect --sim --episodes 8 --episode-seconds 5 --cameras side,front --name demo
+	$(VENV)/bin/al5d-datasets verify datasets/demo
 
 test: $(STAMP)
 	@$(PY) -m pytest; rc=$$?; \
@@ -27,6 +30,7 @@ lint: $(STAMP)
 
 bench: $(STAMP)
 	$(PY) benchmarks/stream_emulator.py
+	$(PY) benchmarks/collect_bench.py
 
 clean:
 	rm -rf $(VENV) build *.egg-info .pytest_cache .ruff_cache .hypothesis

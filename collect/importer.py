@@ -54,8 +54,9 @@ def assign_demos(demos: list[Path], named: dict[str, str]) -> dict[str, str]:
     names = [d.name for d in demos]
     for demo in named:
         if demo not in names:
-            raise ImportError_(f"--split names {demo!r}, which is not among the demonstrations "
-                               f"({', '.join(names)})")
+            raise ImportError_(
+                f"--split names {demo!r}, which is not among the demonstrations ({', '.join(names)})"
+            )
     out = dict(named)
     rest = [n for n in sorted(names) if n not in out]
     order = [s for s in SPLITS if s not in out.values()] or list(SPLITS)

@@ -204,7 +204,12 @@ def check_last_episode(root: Path, expected: int) -> None:
         t0, t1 = float(last[f"videos/{key}/from_timestamp"]), float(last[f"videos/{key}/to_timestamp"])
         with av.open(str(path)) as c:
             stream = c.streams.video[0]
-            n = sum(1 for f in c.decode(stream) if f.time is not None and t0 - 1e-4 <= f.time < t1 - 1e-4)
+            # Each version writes its episode to a file of its own: the container's count is the
+            # episode's. Otherwise count the decoded frames inside the episode's time span.
+            if t0 == 0.0 and stream.frames and abs(t1 * info["fps"] - stream.frames) < 0.5:
+                n = stream.frames
+            else:
+                n = sum(1 for f in c.decode(stream) if f.time is not None and t0 - 1e-4 <= f.time < t1 - 1e-4)
         if n != expected:
             raise FrameCountError(
                 f"{key}: the video of episode {int(last['episode_index'])} holds {n} "

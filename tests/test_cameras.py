@@ -28,7 +28,7 @@ def test_opencv_camera_reads_a_video_file(tmp_path):
         later = cam.read()
         assert later.index > first.index and later.t > first.t  # newest frame, monotonic times
         # Brightness 4k: the frame shown is the one the file holds at that index (RGB).
-        assert abs(float(later.image[5:20, 100 // 2:, :].mean()) - 4 * later.index) < 12
+        assert abs(float(later.image[5:20, 100 // 2 :, :].mean()) - 4 * later.index) < 12
         time.sleep(1.0 + cam.stale_after)  # the one-second file has ended
         with pytest.raises(CameraError, match="camera side stopped delivering frames .*stream ended"):
             cam.read()
@@ -67,8 +67,14 @@ def test_twin_frames_follow_the_servos_not_the_command():
     clock = SimClock()
     emu = SSC32Emulator(clock)
     emu.feed(b"".join(f"#{c}P{p}".encode() for c, p in enumerate(profile.rest_pulses())) + b"\r")
-    cam = TwinCamera("side", profile, emu, clock, CameraConfig(width=160, height=120),
-                     realism=Realism(noise=0, exposure_jitter=0, jpeg_quality=None, motion_blur=False))
+    cam = TwinCamera(
+        "side",
+        profile,
+        emu,
+        clock,
+        CameraConfig(width=160, height=120),
+        realism=Realism(noise=0, exposure_jitter=0, jpeg_quality=None, motion_blur=False),
+    )
     still = cam.read().image
     far = profile.pulses([2, 9, 60, -80, 62, 5])
     emu.feed(b"".join(f"#{c}P{p}".encode() for c, p in enumerate(far)) + b"T2000\r")

@@ -260,3 +260,27 @@ def test_ctrl_c_discards_the_episode_and_stops_safely(tmp_path: Path):
     assert "every finished episode is saved" in out and "--resume" in out
     assert episodes_on_disk(tmp_path / "i") == 1
     assert not any(p.name.startswith("v000002") for p in (tmp_path / "i" / ".versions").rglob("v*"))
+
+
+@pytest.mark.slow
+def test_lerobot_train_runs_on_a_collected_split(collection: Path, tmp_path: Path):
+    out = tmp_path / "train"
+    r = run_cli(
+        "lerobot-train",
+        "--dataset.repo_id=local/c_proprio",
+        f"--dataset.root={collection / 'proprio'}",
+        "--policy.type=act",
+        "--policy.push_to_hub=false",
+        "--policy.device=cpu",
+        "--policy.pretrained_backbone_weights=null",
+        "--wandb.enable=false",
+        f"--output_dir={out}",
+        "--dataset.video_backend=pyav",
+        "--steps=3",
+        "--batch_size=2",
+        "--num_workers=0",
+        timeout=600,
+        env={**os.environ, "HF_HUB_OFFLINE": "1"},
+    )
+    assert r.returncode == 0, r.stderr[-3000:]
+    assert list(out.rglob("model.safetensors"))  # a checkpoint was written

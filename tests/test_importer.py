@@ -15,14 +15,28 @@ from tests.conftest import run_cli, write_video
 
 def make_demo(folder: Path, frames: int, video_frames: int | None = None, offset: float = 0.0) -> Path:
     folder.mkdir(parents=True)
-    (folder / "_metadata.yaml").write_text(yaml.safe_dump(
-        {"cameras": ["dev2", "dev3"], "maxsteps": frames, "stored_as_video": True}))
-    actions = [{"rc-position-target": {"height": 2 + offset, "distance": 5.0 + 0.01 * k, "heading": 10.0,
-                                       "wrist_angle": -45.0, "wrist_rotation": 75.0, "gripper": 50.0},
-                "time": k} for k in range(frames)]
+    (folder / "_metadata.yaml").write_text(
+        yaml.safe_dump({"cameras": ["dev2", "dev3"], "maxsteps": frames, "stored_as_video": True})
+    )
+    actions = [
+        {
+            "rc-position-target": {
+                "height": 2 + offset,
+                "distance": 5.0 + 0.01 * k,
+                "heading": 10.0,
+                "wrist_angle": -45.0,
+                "wrist_rotation": 75.0,
+                "gripper": 50.0,
+            },
+            "time": k,
+        }
+        for k in range(frames)
+    ]
     (folder / "_action.yaml").write_text(yaml.safe_dump(actions))
     for cam in ("dev2", "dev3"):
-        write_video(folder / f"video_{cam}.mp4", video_frames or frames, fps=10, shift=int(100 * offset) + len(cam))
+        write_video(
+            folder / f"video_{cam}.mp4", video_frames or frames, fps=10, shift=int(100 * offset) + len(cam)
+        )
     return folder
 
 
@@ -35,8 +49,18 @@ def demos(tmp_path: Path) -> Path:
 
 
 def test_import_fixture_into_four_datasets(demos: Path, tmp_path: Path):
-    r = run_cli("al5d-datasets", "import-demos", str(demos), "--name", "u", "--root", str(tmp_path / "out"),
-                "--split", "test=demo-05", timeout=300)
+    r = run_cli(
+        "al5d-datasets",
+        "import-demos",
+        str(demos),
+        "--name",
+        "u",
+        "--root",
+        str(tmp_path / "out"),
+        "--split",
+        "test=demo-05",
+        timeout=300,
+    )
     assert r.returncode == 0, r.stderr
     folder = tmp_path / "out" / "u"
     test = load(folder, "test")
@@ -94,8 +118,18 @@ def test_too_few_demos_and_bad_split(tmp_path: Path):
 
 @pytest.mark.slow
 def test_import_the_real_recordings(real_demos: Path, tmp_path: Path):
-    r = run_cli("al5d-datasets", "import-demos", str(real_demos), "--name", "ucf", "--root", str(tmp_path),
-                "--split", "test=demo-05,demo-06", timeout=900)
+    r = run_cli(
+        "al5d-datasets",
+        "import-demos",
+        str(real_demos),
+        "--name",
+        "ucf",
+        "--root",
+        str(tmp_path),
+        "--split",
+        "test=demo-05,demo-06",
+        timeout=900,
+    )
     assert r.returncode == 0, r.stderr
     frames = {s: len(load(tmp_path / "ucf", s)) for s in SPLITS}
     assert sum(frames.values()) == 2655
