@@ -8,8 +8,6 @@ limits. Seeded: the same seed gives the same trajectory at any control rate.
 
 from __future__ import annotations
 
-from collections.abc import Iterator
-
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field
 
@@ -88,9 +86,6 @@ class RandomTrajectory:
         """``round(seconds × rate)`` configurations (N × 6, physical) at ``rate_hz``."""
         n = round(seconds * rate_hz)
         return np.stack([self.at(i / rate_hz) for i in range(n)]) if n else np.zeros((0, 6))
-
-    def __iter__(self) -> Iterator[np.ndarray]:
-        raise TypeError("use sample(seconds, rate_hz) or at(t)")
 
 
 def coverage(normalized: np.ndarray, bins: int = 10) -> dict[str, list[int]]:

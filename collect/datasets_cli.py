@@ -171,7 +171,7 @@ def info(folder: Path, console: Console) -> int:
 
 
 def push(folder: Path, repo_id: str, private: bool, console: Console) -> int:
-    manifest = _load(folder)
+    _load(folder)  # a collection of ours, or a clear error
     if "/" not in repo_id or repo_id.count("/") != 1:
         raise AL5DError(f"--repo-id {repo_id!r}: expected USER/NAME")
     for split in SPLITS:
@@ -198,7 +198,6 @@ def push(folder: Path, repo_id: str, private: bool, console: Console) -> int:
         ds = LeRobotDataset(f"{repo_id}_{split}", root=folder / split, video_backend="pyav")
         ds.push_to_hub(private=private)
         console.print(f"pushed {split} → {repo_id}_{split}")
-    del manifest
     return 0
 
 

@@ -12,6 +12,7 @@ pointing at the last complete version, which loads with a plain ``LeRobotDataset
 
 from __future__ import annotations
 
+import json
 import os
 import shutil
 from pathlib import Path
@@ -78,8 +79,6 @@ class SplitWriter:
         cur = self.current()
         if cur is None:
             return 0
-        import json
-
         return int(json.loads((cur / "meta" / "info.json").read_text())["total_episodes"])
 
     def clean_stale(self) -> None:
@@ -193,8 +192,6 @@ def check_last_episode(root: Path, expected: int) -> None:
         raise FrameCountError(
             f"episode {int(last['episode_index'])} has {int(last['length'])} rows, expected {expected}"
         )
-    import json
-
     info = json.loads((root / "meta" / "info.json").read_text())
     for key, ft in info["features"].items():
         if ft["dtype"] != "video":

@@ -284,3 +284,20 @@ def test_lerobot_train_runs_on_a_collected_split(collection: Path, tmp_path: Pat
     )
     assert r.returncode == 0, r.stderr[-3000:]
     assert list(out.rglob("model.safetensors"))  # a checkpoint was written
+
+
+def test_push_offline_refuses_before_touching_anything(collection: Path):
+    before = sorted(p.name for p in collection.rglob("*"))
+    r = run_cli(
+        "al5d-datasets",
+        "push",
+        str(collection),
+        "--repo-id",
+        "someone/sim",
+        env={**os.environ, "HF_HUB_OFFLINE": "1"},
+    )
+    assert r.returncode == 1 and "offline" in r.stderr and "nothing was pushed" in r.stderr
+    assert "Traceback" not in r.stderr
+    r = run_cli("al5d-datasets", "push", str(collection), "--repo-id", "no-slash")
+    assert r.returncode == 1 and "expected USER/NAME" in r.stderr
+    assert sorted(p.name for p in collection.rglob("*")) == before
