@@ -220,8 +220,12 @@ def _one_line(e: BaseException) -> str:
 
 def quiet_libraries() -> None:
     """libx264's statistics and HF datasets' progress bars would drown the live display."""
+    import warnings
+
     import av
     import lerobot.utils.utils as lerobot_utils
+
+    warnings.filterwarnings("ignore", message="The video decoding and encoding capabilities of torchvision")
 
     import datasets
 
