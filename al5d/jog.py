@@ -188,7 +188,7 @@ class Jogger:
 
     def handle(self, key: str) -> bool:
         """Apply one key; returns False when the user asked to quit."""
-        if key in "123456" and key:
+        if len(key) == 1 and key in "123456":
             self.selected = int(key) - 1
         elif key in ("+", "=", "\x1b[A", "k"):
             self.nudge(+1)

@@ -18,7 +18,7 @@ from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_valida
 
 from al5d import kinematics
 from al5d.config_space import COMPONENTS, WorkspaceBox, as_six
-from al5d.errors import OutOfRangeError, ProfileError, PulseLimitError
+from al5d.errors import ProfileError, PulseLimitError
 
 SERVOS: tuple[str, ...] = ("base", "shoulder", "elbow", "wrist", "wrist_rotate", "gripper")
 BUILTIN = ("default", "ucf")
@@ -204,7 +204,7 @@ class Profile(_Strict):
     def reachable(self, physical: Sequence[float]) -> bool:
         try:
             self.pulses(physical)
-        except (OutOfRangeError, ValueError):
+        except ValueError:  # out of the box, unreachable, or past a pulse limit
             return False
         return True
 

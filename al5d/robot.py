@@ -75,7 +75,8 @@ class AL5D:
         rest = self.profile.rest_pulses()
         current = self.pulses()
         self.command(self.profile.rest.values(), speed=speed)
-        travel = max(abs(a - b) for a, b in zip(rest, current, strict=True) if a)
+        # A channel reading 0 is relaxed: the board jumps it, so it adds no travel time.
+        travel = max((abs(a - b) for a, b in zip(rest, current, strict=True) if b), default=0)
         self.board.wait_until_done(travel / speed + 5.0)
         self.board.servos_off(self.channels)
         self.board.flush()

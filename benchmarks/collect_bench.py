@@ -36,6 +36,25 @@ from collect.twin import VIEWPOINTS, TwinRenderer
 BIN = Path(sys.executable).parent
 
 
+def collect_cmd(root: Path, name: str, seconds: float, *extra: str) -> list[str]:
+    """A four-episode simulated collection at 640x480 into ROOT/NAME."""
+    return [
+        str(BIN / "al5d-collect"),
+        "--sim",
+        "--episodes",
+        "4",
+        "--episode-seconds",
+        str(seconds),
+        "--resolution",
+        "640x480",
+        "--root",
+        str(root),
+        "--name",
+        name,
+        *extra,
+    ]
+
+
 def loop_figures(folder: Path) -> tuple[float, float, float]:
     from lerobot.datasets.lerobot_dataset import LeRobotDataset
 
@@ -81,21 +100,7 @@ def realtime(tmp: Path, seconds: float) -> None:
     }
     for label, extra in runs.items():
         name = label[1]
-        cmd = [
-            str(BIN / "al5d-collect"),
-            "--sim",
-            "--episodes",
-            "4",
-            "--episode-seconds",
-            str(seconds),
-            "--resolution",
-            "640x480",
-            "--root",
-            str(tmp),
-            "--name",
-            name,
-            *extra,
-        ]
+        cmd = collect_cmd(tmp, name, seconds, *extra)
         r = subprocess.run(cmd, capture_output=True, text=True)
         if r.returncode:
             print(f"   {label}: failed: {r.stderr.strip()[-300:]}")
@@ -162,22 +167,7 @@ def twin_speed() -> None:
 
 
 def sim_speed(tmp: Path, seconds: float) -> None:
-    cmd = [
-        str(BIN / "al5d-collect"),
-        "--sim",
-        "--episodes",
-        "4",
-        "--episode-seconds",
-        str(seconds),
-        "--fps",
-        "10",
-        "--resolution",
-        "640x480",
-        "--root",
-        str(tmp),
-        "--name",
-        "s",
-    ]
+    cmd = collect_cmd(tmp, "s", seconds, "--fps", "10")
     t = time.perf_counter()
     subprocess.run(cmd, capture_output=True, check=True)
     wall = time.perf_counter() - t

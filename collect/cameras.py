@@ -40,8 +40,8 @@ class CameraConfig(BaseModel):
 
     model_config = ConfigDict(extra="forbid")
     source: str | int | None = Field(None, description="V4L2 index, device path or video file; none: twin")
-    width: int = Field(640, gt=0)
-    height: int = Field(480, gt=0)
+    width: int = Field(640, gt=0, description="capture width asked of the camera (twins: render width)")
+    height: int = Field(480, gt=0, description="capture height asked of the camera (twins: render height)")
     fps: float = Field(30.0, gt=0)
     fourcc: str | None = Field("MJPG", description="asked of the camera where it offers it")
     loop: bool = Field(True, description="video files: start again at the end")
@@ -65,9 +65,17 @@ class Camera(ABC):
 class OpenCVCamera(Camera):
     """A V4L2 camera or a video file read by OpenCV on its own thread (newest frame kept)."""
 
-    def __init__(self, name: str, config: CameraConfig, stale_after: float | None = None) -> None:
+    def __init__(
+        self,
+        name: str,
+        config: CameraConfig,
+        size: tuple[int, int] | None = None,
+        stale_after: float | None = None,
+    ) -> None:
+        """``size`` (width, height): frames are resized to it; default the capture size."""
         super().__init__(name)
         self.config = config
+        self.size = size or (config.width, config.height)
         self.stale_after = stale_after or max(1.0, 10.0 / config.fps)
         self._cap: cv2.VideoCapture | None = None
         self._latest: Frame | None = None
@@ -122,8 +130,8 @@ class OpenCVCamera(Camera):
                 self._error = "the stream ended" if self._is_file else "read failed (unplugged?)"
                 return
             t = time.monotonic()
-            if bgr.shape[1] != self.config.width or bgr.shape[0] != self.config.height:
-                bgr = cv2.resize(bgr, (self.config.width, self.config.height), interpolation=cv2.INTER_AREA)
+            if (bgr.shape[1], bgr.shape[0]) != self.size:
+                bgr = cv2.resize(bgr, self.size, interpolation=cv2.INTER_AREA)
             frame = Frame(cv2.cvtColor(bgr, cv2.COLOR_BGR2RGB), t, index)
             with self._lock:
                 self._latest = frame

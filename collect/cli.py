@@ -31,11 +31,11 @@ from al5d.sim.clock import RealClock, SimClock
 from al5d.sim.emulator import SSC32Emulator
 from al5d.trajectory import RandomTrajectory
 from collect import SPLITS
-from collect.cameras import Camera, CameraConfig, CameraError, OpenCVCamera, TwinCamera
+from collect.cameras import Camera, CameraConfig, OpenCVCamera, TwinCamera
 from collect.recorder import EpisodeStats, Recorder, check_rate
-from collect.split import Manifest, Settings, SplitError
+from collect.split import Manifest, Settings
 from collect.twin import VIEWPOINTS
-from collect.writer import SplitWriter, WriteError, features_for, quiet_libraries
+from collect.writer import SplitWriter, features_for, quiet_libraries
 
 PROG = "al5d-collect"
 
@@ -102,9 +102,8 @@ def parse_ratios(text: str) -> tuple[float, float, float, float]:
     return values  # type: ignore[return-value]
 
 
-def camera_configs(
-    args: argparse.Namespace, names: list[str], size: tuple[int, int]
-) -> dict[str, CameraConfig]:
+def camera_configs(args: argparse.Namespace, names: list[str]) -> dict[str, CameraConfig]:
+    """Each recording camera's settings: YAML first, then ``--camera NAME=SOURCE``."""
     configs: dict[str, CameraConfig] = {}
     if args.camera_config:
         try:
@@ -112,16 +111,18 @@ def camera_configs(
             if not isinstance(raw, dict):
                 raise AL5DError(f"{args.camera_config}: expected a mapping of camera name → settings")
             for name, body in raw.items():
-                configs[str(name)] = CameraConfig.model_validate(
-                    body if isinstance(body, dict) else {"source": body}
-                )
+                try:
+                    configs[str(name)] = CameraConfig.model_validate(
+                        body if isinstance(body, dict) else {"source": body}
+                    )
+                except ValidationError as e:
+                    err = e.errors()[0]
+                    where = ".".join(map(str, (name, *err["loc"])))
+                    raise AL5DError(f"--camera-config: {where}: {err['msg']}") from None
         except OSError as e:
             raise AL5DError(f"--camera-config: cannot read {args.camera_config} ({e.strerror})") from None
         except yaml.YAMLError:
             raise AL5DError(f"--camera-config: {args.camera_config} is not valid YAML") from None
-        except ValidationError as e:
-            err = e.errors()[0]
-            raise AL5DError(f"--camera-config: {'.'.join(map(str, err['loc']))}: {err['msg']}") from None
     for spec in args.camera:
         name, sep, source = spec.partition("=")
         if not sep or not name or not source:
@@ -143,7 +144,7 @@ def camera_configs(
                     f"{', '.join(VIEWPOINTS)}; give other cameras a source (--camera {name}=SOURCE)"
                 )
             cfg = CameraConfig()
-        out[name] = cfg.model_copy(update={"width": size[0], "height": size[1]})
+        out[name] = cfg
     return out
 
 
@@ -194,7 +195,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     check_rate(args.fps, baud)
     if args.episode_seconds * args.fps < 1:
         raise AL5DError("--episode-seconds × --fps must give at least one frame")
-    configs = camera_configs(args, names, size)
+    configs = camera_configs(args, names)
     settings = Settings(
         episodes=args.episodes,
         fps=args.fps,
@@ -225,30 +226,34 @@ def main(argv: Sequence[str] | None = None) -> int:
             cameras={n: c.model_dump(mode="json") for n, c in configs.items()},
             baud=baud,
         )
-        Manifest.model_validate(manifest.model_dump())  # the plan fails here, before any folder exists
         folder.mkdir(parents=True)
         manifest.save(folder)
 
-    arm, cameras, emulator = _connect(args, profile, baud, configs, name)
+    sim_name = f"collect-{os.getpid()}"
+    arm, cameras = _connect(args, profile, baud, configs, size, sim_name)
     try:
         return _collect(console, arm, cameras, manifest, folder, args)
     finally:
         for cam in cameras.values():
             cam.disconnect()
         arm.close()
-        if emulator is not None:
-            protocol_ssc32sim.unregister(f"collect-{os.getpid()}")
+        protocol_ssc32sim.unregister(sim_name)
 
 
 def _connect(
-    args: argparse.Namespace, profile: Profile, baud: int, configs: dict[str, CameraConfig], name: str
-) -> tuple[AL5D, dict[str, Camera], SSC32Emulator | None]:
+    args: argparse.Namespace,
+    profile: Profile,
+    baud: int,
+    configs: dict[str, CameraConfig],
+    size: tuple[int, int],
+    sim_name: str,
+) -> tuple[AL5D, dict[str, Camera]]:
     emulator = None
     if args.sim:
         real_cams = any(c.source is not None for c in configs.values())
         clock = RealClock() if args.realtime or real_cams else SimClock()
         emulator = SSC32Emulator(clock, baud=baud, wire_time=True)
-        url = protocol_ssc32sim.register(f"collect-{os.getpid()}", emulator)
+        url = protocol_ssc32sim.register(sim_name, emulator)
         arm = AL5D.open(profile, url, baud)
     else:
         port = args.port or profile.port
@@ -264,14 +269,15 @@ def _connect(
         for i, (cam_name, cfg) in enumerate(configs.items()):
             if cfg.source is None:
                 assert emulator is not None
-                cameras[cam_name] = TwinCamera(cam_name, profile, emulator, emulator.clock, cfg, seed=(0, i))
+                twin = cfg.model_copy(update={"width": size[0], "height": size[1]})
+                cameras[cam_name] = TwinCamera(cam_name, profile, emulator, emulator.clock, twin, seed=(0, i))
             else:
-                cameras[cam_name] = OpenCVCamera(cam_name, cfg)
+                cameras[cam_name] = OpenCVCamera(cam_name, cfg, size=size)
             cameras[cam_name].connect()
     except BaseException:
         arm.close()
         raise
-    return arm, cameras, emulator
+    return arm, cameras
 
 
 def _collect(
@@ -383,13 +389,11 @@ def run() -> int:
     """Console entry point: disk-full and write faults become one line, never a traceback."""
     try:
         return main()
-    except (WriteError, OSError) as e:
+    except OSError as e:  # WriteError included; our AL5DErrors are handled by main()
         if getattr(e, "errno", None) == errno.ENOSPC or "No space left" in str(e):
             return fail(
                 f"the disk is full: {e}; every finished episode is safe, free space and use --resume", PROG
             )
-        return fail(str(e), PROG)
-    except (CameraError, SplitError) as e:
         return fail(str(e), PROG)
 
 

@@ -64,9 +64,8 @@ def _load(folder: Path) -> Manifest:
     return Manifest.load(folder)
 
 
-def _frame_hashes(ds) -> tuple[list[str], dict[int, str]]:
+def _frame_hashes(ds, table) -> tuple[list[str], dict[int, str]]:
     """Per-row hashes of the numeric features, and per-episode hashes of the first image."""
-    table = ds.hf_dataset.with_format("numpy")
     keys = [k for k in ("observation.state", "action", "pulses") if k in table.column_names]
     cols = [np.asarray(table[k], np.float32) for k in keys]
     rows = [hashlib.sha1(b"".join(c[r].tobytes() for c in cols)).hexdigest() for r in range(len(table))]
@@ -107,7 +106,8 @@ def verify(folder: Path, console: Console) -> int:
         planned = [e for e in manifest.episodes if e.split == split]
         if ds.num_episodes > len(planned):
             problems.append(f"{split} holds {ds.num_episodes} episodes, the manifest plans {len(planned)}")
-        rows, firsts = _frame_hashes(ds)
+        data = ds.hf_dataset.with_format("numpy")
+        rows, firsts = _frame_hashes(ds, data)
         for h in rows:
             if h in seen_rows and seen_rows[h] != split:
                 problems.append(f"a frame of {split} also appears in {seen_rows[h]}")
@@ -117,12 +117,11 @@ def verify(folder: Path, console: Console) -> int:
             if h in seen_imgs and seen_imgs[h] != split:
                 problems.append(f"{split} episode {ep} shows the same images as an episode of {seen_imgs[h]}")
             seen_imgs[h] = split
-        state = np.asarray(ds.hf_dataset.with_format("numpy")["observation.state"])
+        state = np.asarray(data["observation.state"])
         bins = [len(np.unique(np.clip((state[:, j] * 10).astype(int), 0, 9))) for j in range(6)]
         skew, late = "-", "-"
         cols = ds.hf_dataset.column_names
         if "time.robot" in cols:
-            data = ds.hf_dataset.with_format("numpy")
             robot = np.asarray(data["time.robot"]).ravel()
             cams = [np.asarray(data[c]).ravel() for c in cols if c.startswith("time.") and c != "time.robot"]
             d = np.abs(np.concatenate([c - robot for c in cams])) * 1000 if cams else np.zeros(1)

@@ -7,6 +7,7 @@ normalised with the paper's box; ``action`` = ``observation.state``.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from pathlib import Path
 
 import cv2
@@ -17,7 +18,7 @@ import al5d
 from al5d.config_space import COMPONENTS, WorkspaceBox
 from al5d.errors import AL5DError
 from collect import SPLITS
-from collect.split import EpisodeEntry, Manifest, Settings
+from collect.split import EpisodeEntry, Manifest, Settings, now_iso
 from collect.writer import SplitWriter, as_frame, features_for
 
 CAMERA_NAMES = {"dev2": "side", "dev3": "front"}
@@ -25,26 +26,26 @@ FPS = 10
 TASK = "Move through random waypoints (UCF demonstration)"
 
 
-class ImportError_(AL5DError):
-    pass
+class DemoError(AL5DError):
+    """A demonstration folder is missing files or its files disagree."""
 
 
 def find_demos(sources: list[Path]) -> list[Path]:
     demos: list[Path] = []
     for src in sources:
         if not src.is_dir():
-            raise ImportError_(f"{src} is not a folder")
+            raise DemoError(f"{src} is not a folder")
         if (src / "_metadata.yaml").exists():
             demos.append(src)
         else:
             found = sorted(p.parent for p in src.glob("*/_metadata.yaml"))
             if not found:
-                raise ImportError_(f"{src} holds no demonstration folders (none has _metadata.yaml)")
+                raise DemoError(f"{src} holds no demonstration folders (none has _metadata.yaml)")
             demos += found
     names = [d.name for d in demos]
     dup = {n for n in names if names.count(n) > 1}
     if dup:
-        raise ImportError_(f"two demonstrations share the name {sorted(dup)[0]!r}")
+        raise DemoError(f"two demonstrations share the name {sorted(dup)[0]!r}")
     return demos
 
 
@@ -54,7 +55,7 @@ def assign_demos(demos: list[Path], named: dict[str, str]) -> dict[str, str]:
     names = [d.name for d in demos]
     for demo in named:
         if demo not in names:
-            raise ImportError_(
+            raise DemoError(
                 f"--split names {demo!r}, which is not among the demonstrations ({', '.join(names)})"
             )
     out = dict(named)
@@ -64,7 +65,7 @@ def assign_demos(demos: list[Path], named: dict[str, str]) -> dict[str, str]:
         out[n] = order[i % len(order)]
     missing = [s for s in SPLITS if s not in out.values()]
     if missing:
-        raise ImportError_(
+        raise DemoError(
             f"{len(names)} demonstrations leave {', '.join(missing)} empty: "
             "each of the four datasets needs at least one"
         )
@@ -77,43 +78,45 @@ def read_demo(folder: Path) -> tuple[np.ndarray, dict[str, Path]]:
     def load(name: str) -> object:
         path = folder / name
         if not path.exists():
-            raise ImportError_(f"{folder.name}: {name} is missing")
+            raise DemoError(f"{folder.name}: {name} is missing")
         try:
             return yaml.safe_load(path.read_text())
         except yaml.YAMLError:
-            raise ImportError_(f"{folder.name}: {name} is not valid YAML") from None
+            raise DemoError(f"{folder.name}: {name} is not valid YAML") from None
 
     meta = load("_metadata.yaml")
     actions = load("_action.yaml")
     if not isinstance(meta, dict) or "cameras" not in meta or "maxsteps" not in meta:
-        raise ImportError_(f"{folder.name}: _metadata.yaml needs 'cameras' and 'maxsteps'")
+        raise DemoError(f"{folder.name}: _metadata.yaml needs 'cameras' and 'maxsteps'")
     if not isinstance(actions, list):
-        raise ImportError_(f"{folder.name}: _action.yaml must be a list of frames")
+        raise DemoError(f"{folder.name}: _action.yaml must be a list of frames")
     n = int(meta["maxsteps"])
     if len(actions) != n:
-        raise ImportError_(f"{folder.name}: _action.yaml has {len(actions)} frames, _metadata.yaml says {n}")
+        raise DemoError(f"{folder.name}: _action.yaml has {len(actions)} frames, _metadata.yaml says {n}")
     try:
         labels = np.array([[float(a["rc-position-target"][c]) for c in COMPONENTS] for a in actions])
     except (KeyError, TypeError, ValueError):
-        raise ImportError_(
-            f"{folder.name}: a frame of _action.yaml lacks rc-position-target values"
-        ) from None
+        raise DemoError(f"{folder.name}: a frame of _action.yaml lacks rc-position-target values") from None
     videos = {}
     for cam in meta["cameras"]:
         path = folder / f"video_{cam}.mp4"
         if not path.exists():
-            raise ImportError_(f"{folder.name}: video_{cam}.mp4 is missing")
+            raise DemoError(f"{folder.name}: video_{cam}.mp4 is missing")
         cap = cv2.VideoCapture(str(path))
         frames = int(cap.get(cv2.CAP_PROP_FRAME_COUNT))
         cap.release()
         if frames != n:
-            raise ImportError_(f"{folder.name}: video_{cam}.mp4 has {frames} frames, the labels {n}")
+            raise DemoError(f"{folder.name}: video_{cam}.mp4 has {frames} frames, the labels {n}")
         videos[CAMERA_NAMES.get(cam, cam)] = path
     return labels, videos
 
 
 def import_demos(
-    sources: list[Path], root: Path, name: str, named: dict[str, str], on_demo: object = None
+    sources: list[Path],
+    root: Path,
+    name: str,
+    named: dict[str, str],
+    on_demo: Callable[[str, str, int], None] | None = None,
 ) -> Manifest:
     demos = find_demos(sources)
     assignment = assign_demos(demos, named)
@@ -122,7 +125,7 @@ def import_demos(
     box = WorkspaceBox()
     folder = root / name
     if folder.exists():
-        raise ImportError_(f"{folder} already exists: choose another --name or remove it")
+        raise DemoError(f"{folder} already exists: choose another --name or remove it")
     folder.mkdir(parents=True)
     feats = features_for(cams, 256, 256, list(COMPONENTS), with_robot_extras=False)
     writers = {sp: SplitWriter(folder / sp, f"local/{name}_{sp}", FPS, feats) for sp in SPLITS}
@@ -142,7 +145,7 @@ def import_demos(
         settings=settings,
         episodes=[],
         tool_version=al5d.__version__,
-        created=_now(),
+        created=now_iso(),
         extra={"demos": {}},
     )
     index = dict.fromkeys(SPLITS, 0)
@@ -159,7 +162,7 @@ def import_demos(
                 for c, cap in caps.items():
                     ok, bgr = cap.read()
                     if not ok:
-                        raise ImportError_(f"{demo.name}: {c} video ended at frame {k}")
+                        raise DemoError(f"{demo.name}: {c} video ended at frame {k}")
                     if bgr.shape[:2] != (256, 256):
                         bgr = cv2.resize(bgr, (256, 256), interpolation=cv2.INTER_AREA)
                     images[c] = cv2.cvtColor(bgr, cv2.COLOR_BGR2RGB)
@@ -175,12 +178,6 @@ def import_demos(
         manifest.extra["demos"][f"{split}/{index[split]}"] = demo.name
         index[split] += 1
         manifest.save(folder)
-        if callable(on_demo):
+        if on_demo is not None:
             on_demo(demo.name, split, len(labels))
     return manifest
-
-
-def _now() -> str:
-    from datetime import UTC, datetime
-
-    return datetime.now(UTC).isoformat(timespec="seconds")

@@ -21,6 +21,11 @@ class SplitError(AL5DError):
     pass
 
 
+def now_iso() -> str:
+    """The manifest's creation time: UTC, to the second."""
+    return datetime.now(UTC).isoformat(timespec="seconds")
+
+
 def allocate(episodes: int, ratios: tuple[float, ...]) -> dict[str, int]:
     """Episodes per split by largest remainder, at least one each."""
     if len(ratios) != len(SPLITS) or any(r < 0 for r in ratios) or sum(ratios) <= 0:
@@ -91,7 +96,7 @@ class Manifest(BaseModel):
             settings=settings,
             episodes=entries,
             tool_version=tool_version,
-            created=datetime.now(UTC).isoformat(timespec="seconds"),
+            created=now_iso(),
             extra=extra,
         )
 

@@ -77,9 +77,7 @@ class SplitWriter:
 
     def num_episodes(self) -> int:
         cur = self.current()
-        if cur is None:
-            return 0
-        return int(json.loads((cur / "meta" / "info.json").read_text())["total_episodes"])
+        return _total_episodes(cur) if cur is not None else 0
 
     def clean_stale(self) -> None:
         """Remove versions that are not current: leftovers of an interrupted episode."""
@@ -96,7 +94,7 @@ class SplitWriter:
         from lerobot.datasets.lerobot_dataset import LeRobotDataset
 
         cur = self.current()
-        n = self.num_episodes()
+        n = _total_episodes(cur) if cur is not None else 0
         self.versions.mkdir(parents=True, exist_ok=True)
         staging = self.versions / f"v{n + 1:06d}-{os.getpid()}"
         if staging.exists():
@@ -165,10 +163,10 @@ class SplitWriter:
         ds, self._dataset = self._dataset, None
         if ds is not None:
             try:
-                if getattr(ds, "_streaming_encoder", None) is not None:
-                    ds._streaming_encoder.cancel_episode()
+                ds.clear_episode_buffer(delete_images=False)  # stops the streaming encoder
+                ds.finalize()
             except Exception:
-                pass
+                pass  # the staging copy goes either way
         if self._staging is not None:
             shutil.rmtree(self._staging, ignore_errors=True)
             self._staging = None
@@ -212,6 +210,10 @@ def check_last_episode(root: Path, expected: int) -> None:
                 f"{key}: the video of episode {int(last['episode_index'])} holds {n} "
                 f"frames, the episode has {expected} rows"
             )
+
+
+def _total_episodes(root: Path) -> int:
+    return int(json.loads((root / "meta" / "info.json").read_text())["total_episodes"])
 
 
 def _one_line(e: BaseException) -> str:

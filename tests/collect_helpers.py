@@ -12,19 +12,26 @@ from collect import SPLITS
 
 os.environ.setdefault("HF_HUB_OFFLINE", "1")
 
-SMALL = [
-    "--sim",
-    "--episodes",
-    "5",
-    "--episode-seconds",
-    "1",
-    "--fps",
-    "10",
-    "--resolution",
-    "160x120",
-    "--seed",
-    "3",
-]
+
+def collect_args(episodes: int = 5, seconds: float = 1, *extra: str) -> list[str]:
+    """A small simulated collection: 10 fps, 160×120, seed 3 (a later flag overrides these)."""
+    return [
+        "--sim",
+        "--episodes",
+        str(episodes),
+        "--episode-seconds",
+        f"{seconds:g}",
+        "--fps",
+        "10",
+        "--resolution",
+        "160x120",
+        "--seed",
+        "3",
+        *extra,
+    ]
+
+
+SMALL = collect_args()
 
 
 def load(folder: Path, split: str):

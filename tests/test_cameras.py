@@ -36,6 +36,16 @@ def test_opencv_camera_reads_a_video_file(tmp_path):
         cam.disconnect()
 
 
+def test_opencv_camera_resizes_to_the_recorded_size(tmp_path):
+    path = write_video(tmp_path / "v.mp4", 30)  # 160×120 frames
+    cam = OpenCVCamera("side", CameraConfig(source=str(path), width=160, height=120), size=(64, 48))
+    cam.connect()
+    try:
+        assert cam.read().image.shape == (48, 64, 3)
+    finally:
+        cam.disconnect()
+
+
 def test_opencv_camera_that_cannot_be_opened(tmp_path):
     bad = tmp_path / "not-a-video.mp4"
     bad.write_bytes(b"\x00" * 100)

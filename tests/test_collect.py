@@ -13,7 +13,7 @@ import numpy as np
 import pytest
 
 from collect import SPLITS
-from tests.collect_helpers import SMALL, episodes_on_disk, load, numeric
+from tests.collect_helpers import SMALL, collect_args, episodes_on_disk, load, numeric
 from tests.conftest import BIN, run_cli
 
 
@@ -135,15 +135,26 @@ def test_existing_output_without_resume(collection: Path):
     ],
 )
 def test_bad_input(tmp_path: Path, extra: list[str], message: str):
-    args = [*SMALL]
-    for flag in ("--episodes", "--fps", "--resolution"):
-        if flag in extra and flag in args:
-            i = args.index(flag)
-            del args[i : i + 2]
-    r = run_cli("al5d-collect", *args, *extra, "--root", str(tmp_path), "--name", "x")
+    r = run_cli("al5d-collect", *SMALL, *extra, "--root", str(tmp_path), "--name", "x")
     assert r.returncode == 1, r.stdout
     assert message in r.stderr
     assert "Traceback" not in r.stderr and len(r.stderr.strip().splitlines()) == 1
+
+
+@pytest.mark.parametrize(
+    ("text", "message"),
+    [
+        ("side: {source: [unclosed\n", "is not valid YAML"),
+        ("side: {source: 0, colour: red}\n", "--camera-config: side.colour: Extra inputs are not permitted"),
+        ("- side\n", "expected a mapping of camera name"),
+    ],
+)
+def test_bad_camera_config(tmp_path: Path, text: str, message: str):
+    cfg = tmp_path / "cams.yaml"
+    cfg.write_text(text)
+    r = run_cli("al5d-collect", *SMALL, "--camera-config", str(cfg), "--root", str(tmp_path), "--name", "x")
+    assert r.returncode == 1 and message in r.stderr and "Traceback" not in r.stderr
+    assert not (tmp_path / "x").exists()
 
 
 def test_missing_port_suggests_sim(tmp_path: Path):
@@ -173,25 +184,9 @@ def test_unwritable_root(tmp_path: Path):
 def test_camera_that_stops_delivering_keeps_earlier_episodes(tmp_path: Path, short_video: Path):
     cfg = tmp_path / "cams.yaml"
     cfg.write_text(f"side: {{source: {short_video}, loop: false, fps: 30}}\n")
-    args = [
-        "--sim",
-        "--episodes",
-        "4",
-        "--episode-seconds",
-        "1",
-        "--fps",
-        "10",
-        "--resolution",
-        "160x120",
-        "--cameras",
-        "side",
-        "--camera-config",
-        str(cfg),
-        "--root",
-        str(tmp_path),
-        "--name",
-        "v",
-    ]
+    args = collect_args(
+        4, 1, "--cameras", "side", "--camera-config", str(cfg), "--root", str(tmp_path), "--name", "v"
+    )
     r = run_cli("al5d-collect", *args, timeout=300)
     assert r.returncode == 1, r.stdout
     assert "camera side stopped delivering frames" in r.stderr and "Traceback" not in r.stderr
@@ -231,35 +226,25 @@ def test_disk_full_mid_collection(tmp_path: Path):
         subprocess.run(["umount", "-l", str(mnt)])
 
 
-def test_ctrl_c_discards_the_episode_and_stops_safely(tmp_path: Path):
-    args = [
-        "--sim",
-        "--realtime",
-        "--episodes",
-        "4",
-        "--episode-seconds",
-        "2",
-        "--fps",
-        "10",
-        "--resolution",
-        "160x120",
-        "--root",
-        str(tmp_path),
-        "--name",
-        "i",
-    ]
+@pytest.mark.parametrize(("mode", "kept"), [("discard", 1), ("finish", 2)])
+def test_ctrl_c_follows_on_interrupt_and_stops_safely(tmp_path: Path, mode: str, kept: int):
+    args = collect_args(4, 2, "--realtime", "--on-interrupt", mode, "--root", str(tmp_path), "--name", "i")
     proc = subprocess.Popen(
         [str(BIN / "al5d-collect"), *args], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True
     )
     while episodes_on_disk(tmp_path / "i") < 1 and proc.poll() is None:
         time.sleep(0.02)
-    time.sleep(0.5)
+    time.sleep(0.5)  # into the second episode (its move to the start pose, or its first ticks)
     proc.send_signal(signal.SIGINT)
     out, err = proc.communicate(timeout=120)
     assert proc.returncode == 130, err
     assert "every finished episode is saved" in out and "--resume" in out
-    assert episodes_on_disk(tmp_path / "i") == 1
-    assert not any(p.name.startswith("v000002") for p in (tmp_path / "i" / ".versions").rglob("v*"))
+    # discard: the second episode is dropped; finish: it is completed first.
+    assert episodes_on_disk(tmp_path / "i") == kept
+    assert not any(p.name.startswith(f"v{kept + 1:06d}") for p in (tmp_path / "i" / ".versions").rglob("v*"))
+    for split in SPLITS:
+        if (tmp_path / "i" / split).exists():
+            assert len(load(tmp_path / "i", split)) == 20 * load(tmp_path / "i", split).num_episodes
 
 
 @pytest.mark.slow

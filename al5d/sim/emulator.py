@@ -160,7 +160,7 @@ class SSC32Emulator:
         with self._lock:
             t = self.clock.now() if t is None else t
             self.advance(t)
-            return t < self._group_end or any(s.moving(t) for s in self._servos)
+            return self._moving_at(t)
 
     def power_off(self) -> None:
         """The board loses power: it stops answering and forgets every position."""
