@@ -37,9 +37,11 @@ class Proprioceptor(nn.Module):
         return self.mlp((z - self.mean) / self.std)
 
     def predict(self, z: np.ndarray) -> np.ndarray:
+        """Estimates clipped to [0, 1]: every configuration lies in the normalised box, and an
+        unfamiliar image must not produce an estimate far outside the robot's workspace."""
         self.eval()
         with torch.no_grad():
-            return self(torch.from_numpy(np.asarray(z, np.float32))).numpy()
+            return self(torch.from_numpy(np.asarray(z, np.float32))).clamp_(0.0, 1.0).numpy()
 
 
 @dataclass
