@@ -14,11 +14,14 @@ $(STAMP): pyproject.toml
 	$(PY) -m pip install -q -e ".[dev]"
 	@touch $@
 
-# A short simulated collection into datasets/demo (replaced on each run), then its check.
+# A short simulated collection into datasets/demo (replaced on each run), its check, then
+# the CPU-feasible models trained and evaluated on it into runs/demo (report: runs/demo/table.md).
 demo: $(STAMP)
-	rm -rf datasets/demo
+	rm -rf datasets/demo runs/demo
 	$(VENV)/bin/al5d-collect --sim --episodes 8 --episode-seconds 5 --cameras side,front --name demo
 	$(VENV)/bin/al5d-datasets verify datasets/demo
+	$(VENV)/bin/al5d-train --data datasets/demo --camera side --models conv-vae-128,aruco-128,effnet-lite0-128 \
+	  --epochs 10 --out runs/demo
 
 test: $(STAMP)
 	@$(PY) -m pytest; rc=$$?; \
@@ -31,6 +34,7 @@ lint: $(STAMP)
 bench: $(STAMP)
 	$(PY) benchmarks/stream_emulator.py
 	$(PY) benchmarks/collect_bench.py
+	$(PY) benchmarks/train_bench.py
 
 clean:
 	rm -rf $(VENV) build *.egg-info .pytest_cache .ruff_cache .hypothesis

@@ -5,6 +5,7 @@ from __future__ import annotations
 import csv
 import json
 import shutil
+import subprocess
 from pathlib import Path
 
 import cv2
@@ -13,7 +14,7 @@ import pytest
 import torch
 
 from tests.collect_helpers import collect_args
-from tests.conftest import run_cli, write_video
+from tests.conftest import BIN, run_cli, write_video
 from train import JOINTS
 
 MODELS = "conv-vae-128,resnet50-128,aruco-128"  # in the registry's order, as the report lists them
@@ -260,6 +261,13 @@ def test_bad_inputs_are_one_line_errors(twin, tmp_path, torch_home):
         str(empty_home / "hub" / "checkpoints"),
         "--pretrained none",
     )
+    _one_line_error(
+        train_cli(
+            "--data", str(twin), "--models", "aruco-128,vit-base-128", "--out", out, torch_home=empty_home
+        ),
+        "vit_b_16-c867db91.pth",
+    )
+    assert not Path(out).exists()  # every refusal came before anything was written or trained
     _one_line_error(run_cli("al5d-train", "report", str(tmp_path)), "not a run folder")
 
 
@@ -359,3 +367,31 @@ def test_predict_bad_inputs(run, tmp_path):
         run_cli("al5d-proprio", "predict", "--model", str(tmp_path), str(grey)), "no proprioceptor.pt"
     )
     _one_line_error(run_cli("al5d-proprio", "predict", "--model", model), "one of them")
+
+
+def test_encoder_training_spreads_over_processes_unchanged(twin, tmp_path):
+    """Two processes under torchrun (what `accelerate launch` starts): DDP over gloo on CPU."""
+    out = tmp_path / "ddp"
+    cmd = [
+        str(BIN / "torchrun"),
+        "--nproc_per_node",
+        "2",
+        str(BIN / "al5d-train"),
+        "--data",
+        str(twin),
+        "--models",
+        "conv-vae-128",
+        "--epochs",
+        "2",
+        "--out",
+        str(out),
+        "--device",
+        "cpu",
+    ]
+    r = subprocess.run(cmd, capture_output=True, text=True, timeout=600)
+    assert r.returncode == 0, r.stdout[-2000:] + r.stderr[-3000:]
+    assert r.stdout.count("conv-vae-128 · encoder: trained") == 2  # both processes trained it
+    assert r.stdout.count("conv-vae-128: mean MAE") == 1  # one evaluated and reported
+    history = torch.load(out / "conv-vae-128" / "encoder.pt", weights_only=True)["history"]
+    assert history["epochs_run"] == 2
+    assert json.loads((out / "results.json").read_text())["models"]["conv-vae-128"]

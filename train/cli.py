@@ -84,9 +84,11 @@ def _quiet() -> None:
 
 def train(args: argparse.Namespace, console: Console) -> int:
     from train import models
-    from train.fit import pick_device
+    from train.data import Collection
+    from train.fit import is_main_process, pick_device
     from train.pipeline import Settings, train_models
     from train.report import build
+    from train.weights import find as find_weights
 
     if args.data is None:
         return fail("--data is required: the collection folder to train on (datasets/NAME)", PROG)
@@ -106,6 +108,12 @@ def train(args: argparse.Namespace, console: Console) -> int:
         pretrained=args.pretrained == "imagenet",
         weights_dir=args.weights_dir,
     )
+    collection = Collection.open(args.data, args.camera)
+    if settings.pretrained:  # fail before hours of training, not when the model's turn comes
+        for n in names:
+            wf = models.weights_file(n)
+            if wf is not None and not (out / n / "encoder.pt").is_file():
+                find_weights(wf, args.weights_dir)
     _quiet()
     console.print(
         f"{PROG}: {len(names)} model(s) on {args.data} ({args.camera} camera), "
@@ -122,7 +130,9 @@ def train(args: argparse.Namespace, console: Console) -> int:
             mean = sum(v["mae"] for v in m["figures"].values()) / 6
             console.print(f"[green]{m['model']}[/]: mean MAE {mean:.3f} on {m['frames']['test']} test frames")
 
-        train_models(names, settings, reporter, on_model=finished)
+        train_models(names, settings, reporter, on_model=finished, collection=collection)
+    if not is_main_process():  # `accelerate launch`: the main process writes the report
+        return 0
     build(out)
     console.print(f"report: {out}/table.md, {out}/results.json, {out}/errors.png, {out}/tracking-*.png")
     return 0

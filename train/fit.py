@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import copy
 import math
+import os
 from collections.abc import Callable
 from dataclasses import dataclass, field
 
@@ -55,6 +56,20 @@ def pick_device(name: str) -> str:
 
 
 _ACCELERATORS: dict[str, object] = {}
+
+
+def distributed() -> bool:
+    """True inside ``accelerate launch`` (or torchrun) with more than one process."""
+    return int(os.environ.get("WORLD_SIZE", "1")) > 1
+
+
+def is_main_process() -> bool:
+    return int(os.environ.get("RANK", "0")) == 0
+
+
+def wait_for_everyone(device: str) -> None:
+    if distributed():
+        accelerator(device).wait_for_everyone()
 
 
 def accelerator(device: str):

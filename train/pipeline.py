@@ -22,7 +22,7 @@ from train import artifact, cache
 from train.data import Collection, Split, holdout
 from train.errors import TrainError
 from train.evaluate import baseline, model_figures
-from train.fit import fit
+from train.fit import fit, is_main_process, wait_for_everyone
 from train.models import Encoder, FrozenBackbone, create
 from train.regress import Proprioceptor, train_regressor
 
@@ -53,6 +53,17 @@ class Reporter:
     def stage(self, model: str, stage: str, total: int | None = None) -> None: ...
     def advance(self, n: int = 1) -> None: ...
     def done(self, model: str, stage: str, note: str = "") -> None: ...
+
+
+class _Objective(nn.Module):
+    """A model whose ``loss`` is its forward pass (what DDP needs to synchronise gradients)."""
+
+    def __init__(self, model: nn.Module) -> None:
+        super().__init__()
+        self.model = model
+
+    def forward(self, *batch: torch.Tensor) -> torch.Tensor:
+        return self.model.loss(*batch)
 
 
 def write_json(path: Path, data: dict) -> None:
@@ -125,9 +136,11 @@ class ModelRun:
         elif encoder.stage == "surrogate":
             assert isinstance(encoder, FrozenBackbone)
             history = self._train_surrogate(encoder, self.data["finetune"], config["epochs"])
-        tmp = path.with_name(path.name + ".tmp")
-        torch.save({"config": config, "state": encoder.encoder_state(), "history": history}, tmp)
-        os.replace(tmp, path)
+        if is_main_process():  # under `accelerate launch` every process trained; one writes
+            tmp = path.with_name(path.name + ".tmp")
+            torch.save({"config": config, "state": encoder.encoder_state(), "history": history}, tmp)
+            os.replace(tmp, path)
+        wait_for_everyone(self.s.device)
         self.timing["encoder_s"] = time.perf_counter() - t0
         self.r.done(self.name, "encoder", "trained" if encoder.stage != "none" else "no training needed")
         return encoder
@@ -145,9 +158,9 @@ class ModelRun:
         self.r.stage(self.name, "train VAE (unsupervised)", epochs)
         rec = vae.recipe
         hist = fit(
-            vae,
+            _Objective(vae),  # the loss through forward(), so that DDP synchronises it
             list(vae.parameters()),
-            lambda m, xb: m.loss(xb),
+            lambda m, xb: m(xb),
             (x[~val],),
             (x[val],),
             lr=rec.lr,
@@ -177,10 +190,10 @@ class ModelRun:
         f = torch.cat(feats)
         y = torch.from_numpy(split.states)
         val = torch.from_numpy(holdout(split.episodes, seed=self.s.seed))
-        heads = nn.ModuleDict({"reductor": enc.reductor, "surrogate": enc.surrogate})
+        heads = nn.Sequential(enc.reductor, enc.surrogate)  # shares their parameters
 
-        def loss(m: nn.ModuleDict, fb: torch.Tensor, yb: torch.Tensor) -> torch.Tensor:
-            return nn.functional.mse_loss(m["surrogate"](m["reductor"](fb)), yb)
+        def loss(m: nn.Module, fb: torch.Tensor, yb: torch.Tensor) -> torch.Tensor:
+            return nn.functional.mse_loss(m(fb), yb)
 
         self.r.stage(self.name, "train reductor via surrogate (finetune)", epochs)
         rec = enc.recipe
@@ -311,13 +324,23 @@ class ModelRun:
 
 
 def train_models(
-    names: list[str], settings: Settings, reporter: Reporter, on_model: Callable[[dict], None] | None = None
+    names: list[str],
+    settings: Settings,
+    reporter: Reporter,
+    on_model: Callable[[dict], None] | None = None,
+    collection: Collection | None = None,
 ) -> list[dict]:
-    collection = Collection.open(settings.data, settings.camera)
-    claim_run_folder(settings, collection)
+    collection = collection or Collection.open(settings.data, settings.camera)
+    if is_main_process():
+        claim_run_folder(settings, collection)
+    wait_for_everyone(settings.device)
     results = []
     for name in names:
-        metrics = ModelRun(name, settings, collection, reporter).run()
+        model_run = ModelRun(name, settings, collection, reporter)
+        if not is_main_process():
+            model_run.encoder()  # the only stage that trains across processes
+            continue
+        metrics = model_run.run()
         results.append(metrics)
         if on_model:
             on_model(metrics)

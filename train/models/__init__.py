@@ -2,7 +2,7 @@
 
 from train.models import aruco, cnn, conv_vae, vit  # noqa: F401  (registration)
 from train.models.base import Encoder, FrozenBackbone, InputSpec, Recipe
-from train.models.registry import PAPER, create, names, resolve
+from train.models.registry import PAPER, create, names, resolve, weights_file
 from train.models.regressor import regressor
 
 __all__ = [
@@ -15,4 +15,5 @@ __all__ = [
     "names",
     "regressor",
     "resolve",
+    "weights_file",
 ]

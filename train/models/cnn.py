@@ -81,22 +81,22 @@ def effnet_lite0(name: str, latent: int, pretrained: bool, weights_dir: Path | N
     return EffNetLite0(name, IMAGENET_224, latent, _LiteFeatures(net), reductor, surrogate)
 
 
-@register("vgg19-128")
+@register("vgg19-128", weights.TORCHVISION["vgg19"])
 def vgg19_128(name: str, pretrained: bool = True, weights_dir: Path | None = None) -> VGG19:
     return vgg19(name, 128, pretrained, weights_dir)
 
 
-@register("vgg19-256")
+@register("vgg19-256", weights.TORCHVISION["vgg19"])
 def vgg19_256(name: str, pretrained: bool = True, weights_dir: Path | None = None) -> VGG19:
     return vgg19(name, 256, pretrained, weights_dir)
 
 
-@register("resnet50-128")
+@register("resnet50-128", weights.TORCHVISION["resnet50"])
 def resnet50_128(name: str, pretrained: bool = True, weights_dir: Path | None = None) -> ResNet50:
     return resnet50(name, 128, pretrained, weights_dir)
 
 
-@register("resnet50-256")
+@register("resnet50-256", weights.TORCHVISION["resnet50"])
 def resnet50_256(name: str, pretrained: bool = True, weights_dir: Path | None = None) -> ResNet50:
     return resnet50(name, 256, pretrained, weights_dir)
 

@@ -7,9 +7,11 @@ from pathlib import Path
 
 from train.errors import TrainError
 from train.models.base import Encoder
+from train.weights import WeightsFile
 
 Builder = Callable[..., Encoder]
 _REGISTRY: dict[str, Builder] = {}
+_WEIGHTS: dict[str, WeightsFile] = {}
 
 PAPER: tuple[str, ...] = (
     "conv-vae-128",
@@ -24,12 +26,21 @@ PAPER: tuple[str, ...] = (
 )
 
 
-def register(name: str) -> Callable[[Builder], Builder]:
+def register(name: str, weights: WeightsFile | None = None) -> Callable[[Builder], Builder]:
+    """Register a builder; ``weights``: the torchvision file its pretrained form loads."""
+
     def deco(fn: Builder) -> Builder:
         _REGISTRY[name] = fn
+        if weights is not None:
+            _WEIGHTS[name] = weights
         return fn
 
     return deco
+
+
+def weights_file(name: str) -> WeightsFile | None:
+    """The weights file model ``name`` needs on disk when pretrained (None: none or bundled)."""
+    return _WEIGHTS.get(name)
 
 
 def names() -> list[str]:

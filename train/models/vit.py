@@ -12,6 +12,7 @@ from torch import nn
 from train.models.base import IMAGENET_MEAN, IMAGENET_STD, FrozenBackbone, InputSpec, Recipe, mlp
 from train.models.cnn import _torchvision
 from train.models.registry import register
+from train.weights import TORCHVISION
 
 # The paper's appendix; the reference code's ViT-B config differs (768→512→256→128).
 PROJECTIONS = {"vit_b_16": [768, 384, 192, 128], "vit_l_16": [1024, 512, 256, 128]}
@@ -51,11 +52,11 @@ def vit(name: str, arch: str, pretrained: bool, weights_dir: Path | None) -> ViT
     return ViT(name, spec, sizes[-1], backbone, projection(sizes), mlp([sizes[-1], 64, 64, 6]))
 
 
-@register("vit-base-128")
+@register("vit-base-128", TORCHVISION["vit_b_16"])
 def vit_base_128(name: str, pretrained: bool = True, weights_dir: Path | None = None) -> ViT:
     return vit(name, "vit_b_16", pretrained, weights_dir)
 
 
-@register("vit-large-128")
+@register("vit-large-128", TORCHVISION["vit_l_16"])
 def vit_large_128(name: str, pretrained: bool = True, weights_dir: Path | None = None) -> ViT:
     return vit(name, "vit_l_16", pretrained, weights_dir)
