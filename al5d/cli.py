@@ -38,3 +38,11 @@ def friendly_errors(prog: str) -> Callable[[F], F]:
         return run  # type: ignore[return-value]
 
     return deco
+
+
+def console_entry(main: Callable[[], int], prog: str) -> int:
+    """Run a command's ``main``; an OSError (disk, permissions) becomes one line, not a traceback."""
+    try:
+        return main()
+    except OSError as e:
+        return fail(str(e), prog)

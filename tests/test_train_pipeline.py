@@ -58,24 +58,14 @@ def train_cli(*args: str, torch_home: Path, timeout: float = 900):
     return run_cli("al5d-train", *args, timeout=timeout, env=env)
 
 
+def tiny(twin: Path, out: Path, models: str, *extra: str) -> list[str]:
+    return ["--data", str(twin), "--models", models, "--out", str(out), "--device", "cpu", *extra]
+
+
 @pytest.fixture(scope="module")
 def run(twin: Path, torch_home: Path, tmp_path_factory) -> tuple[Path, str]:
     out = tmp_path_factory.mktemp("runs") / "tiny-side"
-    r = train_cli(
-        "--data",
-        str(twin),
-        "--camera",
-        "side",
-        "--models",
-        MODELS,
-        "--epochs",
-        "2",
-        "--out",
-        str(out),
-        "--device",
-        "cpu",
-        torch_home=torch_home,
-    )
+    r = train_cli(*tiny(twin, out, MODELS, "--camera", "side", "--epochs", "2"), torch_home=torch_home)
     assert r.returncode == 0, r.stdout[-3000:] + r.stderr[-3000:]
     return out, r.stdout
 
@@ -134,19 +124,7 @@ def test_saved_proprioceptor_reproduces_the_evaluation(run: tuple[Path, str], tw
 def test_rerun_skips_finished_stages_and_a_changed_encoder_invalidates_its_cache(run, twin, torch_home):
     out, _ = run
     before = json.loads((out / "results.json").read_text())
-    r = train_cli(
-        "--data",
-        str(twin),
-        "--models",
-        MODELS,
-        "--epochs",
-        "2",
-        "--out",
-        str(out),
-        "--device",
-        "cpu",
-        torch_home=torch_home,
-    )
+    r = train_cli(*tiny(twin, out, MODELS, "--epochs", "2"), torch_home=torch_home)
     assert r.returncode == 0, r.stderr[-2000:]
     for name in MODELS.split(","):
         for stage in ("encoder", "latents", "regressor"):
@@ -177,17 +155,7 @@ def test_rerun_skips_finished_stages_and_a_changed_encoder_invalidates_its_cache
 def test_report_compares_runs(run, twin, torch_home, tmp_path):
     out, _ = run
     front = tmp_path / "tiny-front"
-    r = train_cli(
-        "--data",
-        str(twin),
-        "--camera",
-        "front",
-        "--models",
-        "aruco-128",
-        "--out",
-        str(front),
-        torch_home=torch_home,
-    )
+    r = train_cli(*tiny(twin, front, "aruco-128", "--camera", "front"), torch_home=torch_home)
     assert r.returncode == 0, r.stderr[-2000:]
     r = run_cli("al5d-train", "report", str(out), "--compare", str(front))
     assert r.returncode == 0, r.stderr[-2000:]
@@ -206,17 +174,7 @@ def _one_line_error(r, *needles: str) -> None:
 
 def test_a_run_folder_from_another_dataset_is_refused(run, twin, torch_home):
     out, _ = run
-    r = train_cli(
-        "--data",
-        str(twin),
-        "--camera",
-        "front",
-        "--models",
-        "aruco-128",
-        "--out",
-        str(out),
-        torch_home=torch_home,
-    )
+    r = train_cli(*tiny(twin, out, "aruco-128", "--camera", "front"), torch_home=torch_home)
     _one_line_error(r, "holds a run on", "another --out")
 
 

@@ -14,7 +14,7 @@ os.environ.setdefault("HF_HUB_OFFLINE", "1")  # nothing here ever downloads
 from rich.console import Console
 from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
 
-from al5d.cli import fail, friendly_errors
+from al5d.cli import console_entry, fail, friendly_errors
 
 PROG = "al5d-train"
 
@@ -170,10 +170,7 @@ def main(argv: Sequence[str] | None = None) -> int:
 
 
 def run() -> int:
-    try:
-        return main()
-    except OSError as e:
-        return fail(str(e), PROG)
+    return console_entry(main, PROG)
 
 
 if __name__ == "__main__":

@@ -152,17 +152,15 @@ class ModelRun:
     def _epoch_hook(self):
         return lambda epoch, train, val: self.r.advance()
 
-    def _train_vae(self, vae: Encoder, split: Split, epochs: int) -> dict:
-        x = vae.spec.to_tensor(self._frames(split, vae))
-        val = torch.from_numpy(holdout(split.episodes, seed=self.s.seed))
-        self.r.stage(self.name, "train VAE (unsupervised)", epochs)
-        rec = vae.recipe
-        hist = fit(
-            _Objective(vae),  # the loss through forward(), so that DDP synchronises it
-            list(vae.parameters()),
-            lambda m, xb: m(xb),
-            (x[~val],),
-            (x[val],),
+    def _fit(self, module, params, loss, train, val, encoder: Encoder, epochs: int):
+        """``fit`` with the encoder's own recipe (learning rate, batch, patience)."""
+        rec = encoder.recipe
+        return fit(
+            module,
+            params,
+            loss,
+            train,
+            val,
             lr=rec.lr,
             batch_size=rec.batch_size,
             weight_decay=rec.weight_decay,
@@ -171,6 +169,15 @@ class ModelRun:
             device=self.s.device,
             seed=self.s.seed,
             on_epoch=self._epoch_hook(),
+        )
+
+    def _train_vae(self, vae: Encoder, split: Split, epochs: int) -> dict:
+        x = vae.spec.to_tensor(self._frames(split, vae))
+        val = torch.from_numpy(holdout(split.episodes, seed=self.s.seed))
+        self.r.stage(self.name, "train VAE (unsupervised)", epochs)
+        # the loss through forward(), so that DDP synchronises it
+        hist = self._fit(
+            _Objective(vae), list(vae.parameters()), lambda m, xb: m(xb), (x[~val],), (x[val],), vae, epochs
         )
         vae.to("cpu")
         return hist.to_dict()
@@ -196,21 +203,8 @@ class ModelRun:
             return nn.functional.mse_loss(m(fb), yb)
 
         self.r.stage(self.name, "train reductor via surrogate (finetune)", epochs)
-        rec = enc.recipe
-        hist = fit(
-            heads,
-            list(heads.parameters()),
-            loss,
-            (f[~val], y[~val]),
-            (f[val], y[val]),
-            lr=rec.lr,
-            batch_size=rec.batch_size,
-            weight_decay=rec.weight_decay,
-            max_epochs=epochs,
-            patience=rec.patience,
-            device=self.s.device,
-            seed=self.s.seed,
-            on_epoch=self._epoch_hook(),
+        hist = self._fit(
+            heads, list(heads.parameters()), loss, (f[~val], y[~val]), (f[val], y[val]), enc, epochs
         )
         enc.to("cpu")
         return hist.to_dict()

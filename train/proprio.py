@@ -16,7 +16,7 @@ import numpy as np
 from rich.console import Console
 from rich.table import Table
 
-from al5d.cli import fail, friendly_errors
+from al5d.cli import console_entry, fail, friendly_errors
 from al5d.config_space import UNITS
 from train import JOINTS
 from train.errors import TrainError
@@ -196,10 +196,7 @@ def main(argv: Sequence[str] | None = None) -> int:
 
 
 def run() -> int:
-    try:
-        return main()
-    except OSError as e:
-        return fail(str(e), PROG)
+    return console_entry(main, PROG)
 
 
 if __name__ == "__main__":
