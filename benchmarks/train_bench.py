@@ -4,7 +4,7 @@
 
 1. Encoder inference latency per frame on this CPU, batch 1, fp32, for every registered
    model (median of --repeats after two warm-up passes; random weights: latency does not
-   depend on their values). Includes input preparation from a 256×256 frame.
+   depend on their values). Includes input preparation from a 256×256 twin frame.
 2. Regressor training time (latent → 64 → 64 → 6, early stopping) for every model, from
    the latents cached by a run (--run, default runs/ucf-side) where it has them, else from
    synthetic latents of the same size.
@@ -26,11 +26,12 @@ from pathlib import Path
 
 os.environ.setdefault("HF_HUB_OFFLINE", "1")
 
-import cv2
 import h5py
 import numpy as np
 import torch
 
+import al5d
+from collect.twin import VIEWPOINTS, TwinRenderer
 from train import cache
 from train.models import create, names
 from train.regress import train_regressor
@@ -43,12 +44,11 @@ def latency(repeats: int) -> None:
     print(
         f"1. encoder latency, batch 1, {torch.get_num_threads()} torch threads (ms per frame, median of {repeats})"
     )
-    rng = np.random.default_rng(0)
-    frame = rng.integers(0, 256, (256, 256, 3), dtype=np.uint8)
-    # Markers on the frame, so the ArUco detector has work to do.
-    d = cv2.aruco.getPredefinedDictionary(cv2.aruco.DICT_5X5_100)
-    for k in range(4):
-        frame[20 + 60 * k : 70 + 60 * k, 20:70] = cv2.aruco.generateImageMarker(d, k, 50)[..., None]
+    # A twin-rendered side view at 256x256 (the real recordings' size), markers on the links.
+    profile = al5d.load_profile("default")
+    frame = TwinRenderer(profile, VIEWPOINTS["side"], 256, 256, seed=0).render(
+        np.array([3.0, 6.0, 10.0, -30.0, 70.0, 50.0])
+    )
     for name in names():
         model = create(name, pretrained=False).eval()
         times = []
@@ -73,10 +73,12 @@ def regressor_times(run: Path) -> None:
             dim = create(name, pretrained=False).latent_dim
             rng = np.random.default_rng(0)
             z = rng.normal(size=(1000, dim)).astype(np.float32)
+            # learnable targets (a smooth function of z), so early stopping runs a realistic course
+            y = 1 / (1 + np.exp(-z @ rng.normal(size=(dim, 6)) / np.sqrt(dim)))
             lat = {
                 "proprio": {
                     "z": z,
-                    "y": rng.random((1000, 6)).astype(np.float32),
+                    "y": y.astype(np.float32),
                     "episode": np.repeat(np.arange(10), 100),
                 }
             }

@@ -152,6 +152,26 @@ def test_rerun_skips_finished_stages_and_a_changed_encoder_invalidates_its_cache
     assert after["models"]["aruco-128"] == before["models"]["aruco-128"]
 
 
+def test_per_model_jobs_can_share_a_run_folder_at_once(twin, tmp_path):
+    out = tmp_path / "shared"
+    jobs = [
+        subprocess.Popen(
+            [str(BIN / "al5d-train"), *tiny(twin, out, m, "--epochs", "1")],
+            stdout=subprocess.PIPE,
+            stderr=subprocess.PIPE,
+            text=True,
+        )
+        for m in ("aruco-128", "conv-vae-128")
+    ]
+    for job in jobs:
+        _, err = job.communicate(timeout=600)
+        assert job.returncode == 0, err[-2000:]
+    results = json.loads((out / "results.json").read_text())
+    assert list(results["models"]) == ["conv-vae-128", "aruco-128"]
+    table = (out / "table.md").read_text()  # the job that finished last reported both
+    assert "| conv-vae-128 |" in table and "| aruco-128 |" in table
+
+
 def test_report_compares_runs(run, twin, torch_home, tmp_path):
     out, _ = run
     front = tmp_path / "tiny-front"

@@ -67,7 +67,7 @@ class _Objective(nn.Module):
 
 
 def write_json(path: Path, data: dict) -> None:
-    tmp = path.with_name(path.name + ".tmp")
+    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")  # per process: jobs may share a folder
     tmp.write_text(json.dumps(data, indent=2) + "\n")
     os.replace(tmp, path)
 

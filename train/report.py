@@ -62,10 +62,14 @@ def collect_results(out: Path) -> dict:
 def update_results(out: Path) -> dict:
     """Rewrite ``<out>/results.json`` atomically from every finished model."""
     with _locked(out):
-        results = collect_results(out)
-        tmp = out / f".{RESULTS}.{os.getpid()}.tmp"
-        tmp.write_text(json.dumps(results, indent=2) + "\n")
-        os.replace(tmp, out / RESULTS)
+        return _write_results(out)
+
+
+def _write_results(out: Path) -> dict:
+    results = collect_results(out)
+    tmp = out / f".{RESULTS}.{os.getpid()}.tmp"
+    tmp.write_text(json.dumps(results, indent=2) + "\n")
+    os.replace(tmp, out / RESULTS)
     return results
 
 
@@ -212,12 +216,14 @@ def compare_table(runs: dict[str, dict]) -> str:
 
 def build(out: Path, compare: list[Path] | None = None) -> dict:
     """(Re)build every report file of ``out``; returns the results."""
-    results = update_results(out)
-    if not results["models"]:
-        raise TrainError(f"{out} has no finished model yet; nothing to report")
-    write_tables(results, out)
-    error_chart(results, out / "errors.png")
-    tracking_plots(results, out)
+    collect_results(out)  # a folder that is not a run is refused before anything is written
+    with _locked(out):  # the whole report, so concurrent jobs never interleave its files
+        results = _write_results(out)
+        if not results["models"]:
+            raise TrainError(f"{out} has no finished model yet; nothing to report")
+        write_tables(results, out)
+        error_chart(results, out / "errors.png")
+        tracking_plots(results, out)
     if compare:
         runs = {out.name: results}
         for other in compare:
