@@ -118,8 +118,13 @@ def pipeline(data: Path) -> None:
             raise SystemExit(1)
         print(f"   wall {wall:.0f} s")
         for m in CPU_MODELS.split(","):
-            t = json.loads((out / m / "metrics.json").read_text())["timing"]
-            print(f"   {m:18} " + "  ".join(f"{k[:-2]} {v:.1f} s" for k, v in t.items()))
+            metrics = json.loads((out / m / "metrics.json").read_text())
+            mae = np.mean([f["mae"] for f in metrics["figures"].values()])
+            print(
+                f"   {m:18} "
+                + "  ".join(f"{k[:-2]} {v:.1f} s" for k, v in metrics["timing"].items())
+                + f"   (mean MAE {mae:.4f})"
+            )
 
 
 def main() -> None:

@@ -221,7 +221,7 @@ class ModelRun:
             self.r.done(self.name, "latents", "cached")
             return cached
         t0 = time.perf_counter()
-        device = self.s.device if isinstance(encoder, nn.Module) and encoder.stage != "none" else "cpu"
+        device = self.s.device if encoder.stage != "none" else "cpu"  # OpenCV detects on the CPU
         encoder.to(device).eval()
         out: cache.Latents = {}
         for name in ("proprio", "test"):
