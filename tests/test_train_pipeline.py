@@ -14,7 +14,7 @@ import pytest
 import torch
 
 from tests.collect_helpers import collect_args
-from tests.conftest import BIN, run_cli, write_video
+from tests.conftest import BIN, ROOT, run_cli, write_video
 from train import JOINTS
 
 MODELS = "conv-vae-128,resnet50-128,aruco-128"  # in the registry's order, as the report lists them
@@ -373,3 +373,33 @@ def test_encoder_training_spreads_over_processes_unchanged(twin, tmp_path):
     history = torch.load(out / "conv-vae-128" / "encoder.pt", weights_only=True)["history"]
     assert history["epochs_run"] == 2
     assert json.loads((out / "results.json").read_text())["models"]["conv-vae-128"]
+
+
+def test_physical_units_use_the_collections_own_workspace(run, twin, tmp_path):
+    from al5d.profile import load_profile
+    from train.artifact import load
+    from train.data import Collection
+
+    out, _ = run
+    assert load(out / "aruco-128").box == load_profile("default").workspace  # the twin's profile
+    # a collection recorded with an edited profile: its box, not the paper's
+    text = (ROOT / "al5d" / "profiles" / "al5d-default.yaml").read_text()
+    custom = tmp_path / "wide.yaml"
+    custom.write_text(text.replace("heading: {min: -90, max: 90}", "heading: {min: -120, max: 120}"))
+    folder = tmp_path / "c"
+    folder.mkdir()
+    manifest = json.loads((twin / "manifest.json").read_text())
+    manifest["settings"]["profile"] = str(custom)
+    (folder / "manifest.json").write_text(json.dumps(manifest))
+    box = Collection(folder, {}).workspace()
+    assert (box.heading.min, box.heading.max) == (-120, 120)
+
+
+def test_bad_options_are_one_line_errors(tmp_path):
+    data = str(tmp_path / "nowhere")
+    _one_line_error(run_cli("al5d-train", "--data", data, "--epochs", "0"), "--epochs must be at least 1")
+    _one_line_error(run_cli("al5d-train", "--data", data, "--weights-dir", data), "is not a folder")
+    _one_line_error(run_cli("al5d-train", "--data", data, "--device", "tpu"), "choose auto, cpu or cuda")
+    _one_line_error(run_cli("al5d-train", "--models", "aruco-128"), "--data is required")
+    if not torch.cuda.is_available():
+        _one_line_error(run_cli("al5d-train", "--data", data, "--device", "cuda"), "no CUDA GPU")

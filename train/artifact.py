@@ -26,7 +26,9 @@ def load_encoder_state(encoder: Encoder, state: dict) -> None:
         )
 
 
-def save(path: Path, *, encoder: Encoder, regressor: Proprioceptor, camera: str, data: str) -> None:
+def save(
+    path: Path, *, encoder: Encoder, regressor: Proprioceptor, camera: str, data: str, box: WorkspaceBox
+) -> None:
     payload = {
         "format": FORMAT,
         "model": encoder.name,
@@ -36,7 +38,7 @@ def save(path: Path, *, encoder: Encoder, regressor: Proprioceptor, camera: str,
         "latent_dim": encoder.latent_dim,
         "encoder_state": encoder.encoder_state(),
         "regressor_state": regressor.state_dict(),
-        "box": WorkspaceBox().model_dump(),
+        "box": box.model_dump(),
     }
     tmp = path.with_name(path.name + ".tmp")
     torch.save(payload, tmp)

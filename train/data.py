@@ -162,6 +162,17 @@ class Collection:
     def __getitem__(self, split: str) -> Split:
         return self.splits[split]
 
+    def workspace(self):
+        """The box the labels were normalised with: the collection's profile's workspace."""
+        from al5d.config_space import WorkspaceBox
+        from al5d.profile import load_profile
+        from collect.split import Manifest
+
+        try:
+            return load_profile(Manifest.load(self.path).settings.profile).workspace
+        except Exception:  # no manifest, or a profile file since moved: the paper's box
+            return WorkspaceBox()
+
 
 def holdout(episodes: np.ndarray, fraction: float = 0.2, seed: int = 0) -> np.ndarray:
     """A validation mask: whole episodes (a seeded ``fraction`` of them), never single frames.

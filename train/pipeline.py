@@ -306,6 +306,7 @@ class ModelRun:
             regressor=model,
             camera=self.s.camera,
             data=str(self.s.data),
+            box=self.data.workspace(),
         )
         write_json(self.folder / METRICS, metrics)
         return metrics
