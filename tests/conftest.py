@@ -21,6 +21,28 @@ def real_demos() -> Path:
     return DEMOS
 
 
+@pytest.fixture(scope="session")
+def real_collection(tmp_path_factory) -> Path:
+    """The six real recordings imported once, the test split named as in docs/results.md."""
+    if not DEMOS.is_dir():
+        pytest.skip(f"real recordings not found at {DEMOS} (../shared/real is absent here)")
+    root = tmp_path_factory.mktemp("real")
+    r = run_cli(
+        "al5d-datasets",
+        "import-demos",
+        str(DEMOS),
+        "--name",
+        "ucf",
+        "--root",
+        str(root),
+        "--split",
+        "test=demo-05,demo-06",
+        timeout=900,
+    )
+    assert r.returncode == 0, r.stderr
+    return root / "ucf"
+
+
 def run_cli(name: str, *args: str, timeout: float = 120, **kw: object) -> subprocess.CompletedProcess[str]:
     """Run one of the project's console scripts the way a user would."""
     return subprocess.run([str(BIN / name), *args], capture_output=True, text=True, timeout=timeout, **kw)

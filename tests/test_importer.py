@@ -117,20 +117,7 @@ def test_too_few_demos_and_bad_split(tmp_path: Path):
 
 
 @pytest.mark.slow
-def test_import_the_real_recordings(real_demos: Path, tmp_path: Path):
-    r = run_cli(
-        "al5d-datasets",
-        "import-demos",
-        str(real_demos),
-        "--name",
-        "ucf",
-        "--root",
-        str(tmp_path),
-        "--split",
-        "test=demo-05,demo-06",
-        timeout=900,
-    )
-    assert r.returncode == 0, r.stderr
-    frames = {s: len(load(tmp_path / "ucf", s)) for s in SPLITS}
+def test_import_the_real_recordings(real_collection: Path):
+    frames = {s: len(load(real_collection, s)) for s in SPLITS}
     assert sum(frames.values()) == 2655
     assert frames["test"] == 490 + 472
