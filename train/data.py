@@ -12,12 +12,19 @@ from collections.abc import Callable, Iterator
 from dataclasses import dataclass, field
 from functools import cached_property
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
+from al5d.config_space import WorkspaceBox
+from al5d.profile import load_profile
 from collect import SPLITS
+from collect.split import Manifest
 from train.errors import TrainError
 from train.models.base import InputSpec
+
+if TYPE_CHECKING:
+    from lerobot.datasets.lerobot_dataset import LeRobotDataset
 
 os.environ.setdefault("HF_HUB_OFFLINE", "1")
 
@@ -39,7 +46,7 @@ class Split:
     _frames: dict[tuple[str, InputSpec], np.ndarray] = field(default_factory=dict, repr=False)
 
     @cached_property
-    def dataset(self):
+    def dataset(self) -> LeRobotDataset:
         from lerobot.datasets.lerobot_dataset import LeRobotDataset
 
         from collect.writer import quiet_libraries
@@ -162,12 +169,8 @@ class Collection:
     def __getitem__(self, split: str) -> Split:
         return self.splits[split]
 
-    def workspace(self):
+    def workspace(self) -> WorkspaceBox:
         """The box the labels were normalised with: the collection's profile's workspace."""
-        from al5d.config_space import WorkspaceBox
-        from al5d.profile import load_profile
-        from collect.split import Manifest
-
         try:
             return load_profile(Manifest.load(self.path).settings.profile).workspace
         except Exception:  # no manifest, or a profile file since moved: the paper's box

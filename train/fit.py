@@ -12,11 +12,15 @@ import math
 import os
 from collections.abc import Callable
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING
 
 import numpy as np
 import torch
 from torch import nn
 from torch.utils.data import DataLoader, TensorDataset
+
+if TYPE_CHECKING:
+    from accelerate import Accelerator
 
 from train.errors import TrainError
 
@@ -55,7 +59,7 @@ def pick_device(name: str) -> str:
     return name
 
 
-_ACCELERATORS: dict[str, object] = {}
+_ACCELERATORS: dict[str, Accelerator] = {}
 
 
 def distributed() -> bool:
@@ -72,7 +76,7 @@ def wait_for_everyone(device: str) -> None:
         accelerator(device).wait_for_everyone()
 
 
-def accelerator(device: str):
+def accelerator(device: str) -> Accelerator:
     """One Accelerator per process and device (Accelerate's state is process-wide)."""
     from accelerate import Accelerator
 

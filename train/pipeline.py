@@ -22,7 +22,7 @@ from train import artifact, cache
 from train.data import Collection, Split, holdout
 from train.errors import TrainError
 from train.evaluate import baseline, model_figures
-from train.fit import fit, is_main_process, wait_for_everyone
+from train.fit import EpochHook, History, fit, is_main_process, wait_for_everyone
 from train.models import Encoder, FrozenBackbone, create
 from train.regress import Proprioceptor, train_regressor
 
@@ -149,10 +149,19 @@ class ModelRun:
         self.r.stage(self.name, f"decode {split.name}", len(split))
         return split.frames(self.s.camera, encoder.spec, progress=self.r.advance)
 
-    def _epoch_hook(self):
+    def _epoch_hook(self) -> EpochHook:
         return lambda epoch, train, val: self.r.advance()
 
-    def _fit(self, module, params, loss, train, val, encoder: Encoder, epochs: int):
+    def _fit(
+        self,
+        module: nn.Module,
+        params: list[nn.Parameter],
+        loss: Callable[..., torch.Tensor],
+        train: tuple[torch.Tensor, ...],
+        val: tuple[torch.Tensor, ...],
+        encoder: Encoder,
+        epochs: int,
+    ) -> History:
         """``fit`` with the encoder's own recipe (learning rate, batch, patience)."""
         rec = encoder.recipe
         return fit(

@@ -6,6 +6,7 @@ from __future__ import annotations
 from pathlib import Path
 from typing import ClassVar
 
+import torch
 from torch import nn
 
 from train import weights
@@ -65,7 +66,7 @@ class _LiteFeatures(nn.Module):
         self.net = net
         self.pool = nn.AdaptiveAvgPool2d(1)
 
-    def forward(self, x):
+    def forward(self, x: torch.Tensor) -> torch.Tensor:
         return self.pool(self.net.extract_features(x))
 
 
