@@ -41,11 +41,12 @@ def test_model_builds_trains_a_step_saves_and_reloads(name: str, tmp_path):
         loss = model.loss(model.spec.to_tensor(frames))
     elif model.stage == "surrogate":
         assert isinstance(model, FrozenBackbone)
-        before = [p.detach().clone() for p in model.head_parameters()]
-        opt = torch.optim.Adam(model.head_parameters(), lr=1e-3)
+        head = model.head()
+        before = [p.detach().clone() for p in head.parameters()]
+        opt = torch.optim.Adam(head.parameters(), lr=1e-3)
         model.train()
         assert not model.backbone.training  # frozen BatchNorm statistics never move
-        loss = model.surrogate_loss(model.features(model.spec.to_tensor(frames)), y)
+        loss = torch.nn.functional.mse_loss(head(model.features(model.spec.to_tensor(frames))), y)
         assert all(not p.requires_grad for p in model.backbone.parameters())
     else:
         before, opt, loss = [], None, None
@@ -53,7 +54,7 @@ def test_model_builds_trains_a_step_saves_and_reloads(name: str, tmp_path):
         assert torch.isfinite(loss)
         loss.backward()
         opt.step()
-        after = list(model.parameters()) if model.stage == "vae" else model.head_parameters()
+        after = list(model.parameters()) if model.stage == "vae" else list(model.head().parameters())
         assert any(not torch.equal(a, b) for a, b in zip(before, after, strict=True))
     z = model.encode_batch(frames)
     assert z.shape == (len(frames), model.latent_dim) == (2, int(name.rsplit("-", 1)[1]))

@@ -345,6 +345,16 @@ def test_predict_bad_inputs(run, tmp_path):
         run_cli("al5d-proprio", "predict", "--model", str(tmp_path), str(grey)), "no proprioceptor.pt"
     )
     _one_line_error(run_cli("al5d-proprio", "predict", "--model", model), "one of them")
+    _one_line_error(
+        run_cli("al5d-proprio", "predict", "--model", model, str(tmp_path / "gone.png")), "does not exist"
+    )
+    junk = tmp_path / "junk" / "proprioceptor.pt"
+    junk.parent.mkdir()
+    junk.write_bytes(b"not torch")
+    _one_line_error(
+        run_cli("al5d-proprio", "predict", "--model", str(junk.parent), str(grey)),
+        "is not a proprioceptor file",
+    )
 
 
 def test_encoder_training_spreads_over_processes_unchanged(twin, tmp_path):

@@ -9,6 +9,7 @@ import numpy as np
 import torch
 
 from al5d.config_space import WorkspaceBox
+from train.atomic import torch_save
 from train.errors import TrainError
 from train.models import Encoder, InputSpec, create
 from train.regress import Proprioceptor
@@ -40,9 +41,7 @@ def save(
         "regressor_state": regressor.state_dict(),
         "box": box.model_dump(),
     }
-    tmp = path.with_name(path.name + ".tmp")
-    torch.save(payload, tmp)
-    tmp.replace(path)
+    torch_save(path, payload)
 
 
 @dataclass

@@ -2,12 +2,13 @@
 
 from __future__ import annotations
 
-import os
 from pathlib import Path
 
 import numpy as np
 
-Latents = dict[str, dict[str, np.ndarray]]  # split → {"z", "y", "episode", "frame"}
+from train.atomic import replacing
+
+Latents = dict[str, dict[str, np.ndarray]]  # split → {"z", "y", "episode"}
 
 
 def load(path: Path, key: str) -> Latents | None:
@@ -29,11 +30,9 @@ def save(path: Path, key: str, latents: Latents) -> None:
     """Write atomically: a crash leaves the previous file or none, never half of one."""
     import h5py
 
-    tmp = path.with_name(path.name + ".tmp")
-    with h5py.File(tmp, "w") as f:
+    with replacing(path) as tmp, h5py.File(tmp, "w") as f:
         f.attrs["key"] = key
         for split, arrays in latents.items():
             g = f.create_group(split)
             for k, v in arrays.items():
                 g.create_dataset(k, data=v)
-    os.replace(tmp, path)

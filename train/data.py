@@ -43,7 +43,7 @@ class Split:
     name: str
     path: Path
     repo_id: str
-    _frames: dict[tuple[str, InputSpec], np.ndarray] = field(default_factory=dict, repr=False)
+    _last: tuple[tuple[str, InputSpec], np.ndarray] | None = field(default=None, repr=False)
 
     @cached_property
     def dataset(self) -> LeRobotDataset:
@@ -63,6 +63,12 @@ class Split:
     def cameras(self) -> list[str]:
         prefix = image_key("")
         return [k[len(prefix) :] for k in self.dataset.meta.video_keys if k.startswith(prefix)]
+
+    def require_camera(self, camera: str) -> None:
+        if camera not in self.cameras:
+            raise TrainError(
+                f"{self.path} has no camera {camera!r} (it has {', '.join(self.cameras) or 'none'})"
+            )
 
     @cached_property
     def _table(self) -> dict[str, np.ndarray]:
@@ -99,8 +105,7 @@ class Split:
         for p in files:
             h.update(str(p.relative_to(self.path)).encode())
             with p.open("rb") as f:
-                for block in iter(lambda f=f: f.read(1 << 20), b""):
-                    h.update(block)
+                h.update(hashlib.file_digest(f, "sha256").digest())
         return h.hexdigest()[:16]
 
     def iter_frames(self, camera: str) -> Iterator[np.ndarray]:
@@ -118,26 +123,23 @@ class Split:
             for i in range(0, len(frames), CHUNK):
                 ts = [float(start + f / fps) for f in frames[i : i + CHUNK]]
                 batch = decode_video_frames(path, ts, ds.tolerance_s, backend="pyav")
-                yield (batch.mul(255).round_().byte().permute(0, 2, 3, 1).numpy())
+                yield batch.mul(255).round_().byte().permute(0, 2, 3, 1).numpy()
 
     def frames(
         self, camera: str, spec: InputSpec, progress: Callable[[int], None] | None = None
     ) -> np.ndarray:
         """All frames of ``camera`` prepared for ``spec`` (N, S, S, 3) uint8; the latest kept in memory."""
-        if camera not in self.cameras:
-            raise TrainError(
-                f"{self.path} has no camera {camera!r} (it has {', '.join(self.cameras) or 'none'})"
-            )
-        cache_key = (camera, spec)
-        if cache_key not in self._frames:
+        self.require_camera(camera)
+        key = (camera, spec)
+        # One resolution kept at a time: a 640x480 collection decoded whole is gigabytes.
+        if self._last is None or self._last[0] != key:
             out: list[np.ndarray] = []
             for chunk in self.iter_frames(camera):
                 out.extend(spec.prepare(f) for f in chunk)
                 if progress:
                     progress(len(chunk))
-            self._frames.clear()  # one resolution at a time: a 640x480 collection is gigabytes
-            self._frames[cache_key] = np.stack(out) if out else np.zeros((0, 1, 1, 3), np.uint8)
-        return self._frames[cache_key]
+            self._last = (key, np.stack(out) if out else np.zeros((0, 1, 1, 3), np.uint8))
+        return self._last[1]
 
 
 @dataclass
@@ -160,10 +162,7 @@ class Collection:
         name = path.resolve().name
         splits = {s: Split(s, path / s, f"local/{name}_{s}") for s in SPLITS}
         for s in splits.values():
-            if camera not in s.cameras:
-                raise TrainError(
-                    f"{s.path} has no camera {camera!r} (it has {', '.join(s.cameras) or 'none'})"
-                )
+            s.require_camera(camera)
         return cls(path, splits)
 
     def __getitem__(self, split: str) -> Split:

@@ -19,10 +19,10 @@ import torch
 from torch import nn
 from torch.utils.data import DataLoader, TensorDataset
 
+from train.errors import TrainError
+
 if TYPE_CHECKING:
     from accelerate import Accelerator
-
-from train.errors import TrainError
 
 EpochHook = Callable[[int, float, float], None]  # epoch, train loss, validation loss
 
@@ -121,12 +121,16 @@ def fit(
     opt = torch.optim.Adam(params, lr=lr, weight_decay=weight_decay)
     train_dl = _loader(train, batch_size, True, seed)
     val_dl = _loader(val, max(batch_size, 256), False, seed)
-    if use_accelerate:
+    if use_accelerate:  # Accelerate places the batches and gathers the losses across processes
         acc = accelerator(device)
         module, opt, train_dl, val_dl = acc.prepare(module, opt, train_dl, val_dl)
-        backward, gather = acc.backward, acc.gather_for_metrics
+        backward, gather, move = acc.backward, acc.gather_for_metrics, list
     else:
         module.to(device)
+
+        def move(batch: list[torch.Tensor]) -> list[torch.Tensor]:
+            return [b.to(device) for b in batch]
+
         backward, gather = (lambda loss: loss.backward()), (lambda t: t)
     history = History()
     best_state = None
@@ -134,8 +138,8 @@ def fit(
     for epoch in range(max_epochs):
         module.train()
         total, count = 0.0, 0
-        for batch in train_dl:
-            batch = [b.to(device) for b in batch] if not use_accelerate else batch
+        for raw in train_dl:
+            batch = move(raw)
             loss = loss_fn(module, *batch)
             opt.zero_grad(set_to_none=True)
             backward(loss)
@@ -143,7 +147,7 @@ def fit(
             total += float(loss.detach()) * len(batch[0])
             count += len(batch[0])
         history.train.append(total / max(count, 1))
-        history.val.append(_evaluate(module, loss_fn, val_dl, device, use_accelerate, gather))
+        history.val.append(_evaluate(module, loss_fn, val_dl, move, gather))
         if on_epoch:
             on_epoch(epoch, history.train[-1], history.val[-1])
         if history.val[-1] < history.best_val or history.best_epoch < 0:
@@ -161,11 +165,17 @@ def fit(
 
 
 @torch.no_grad()
-def _evaluate(module, loss_fn, loader, device, use_accelerate, gather) -> float:
+def _evaluate(
+    module: nn.Module,
+    loss_fn: Callable[..., torch.Tensor],
+    loader: DataLoader,
+    move: Callable[[list[torch.Tensor]], list[torch.Tensor]],
+    gather: Callable[[torch.Tensor], torch.Tensor],
+) -> float:
     module.eval()
     losses, sizes = [], []
-    for batch in loader:
-        batch = [b.to(device) for b in batch] if not use_accelerate else batch
+    for raw in loader:
+        batch = move(raw)
         losses.append(gather(loss_fn(module, *batch).reshape(1)).mean().item())
         sizes.append(len(batch[0]))
     if not losses:

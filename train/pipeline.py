@@ -8,7 +8,6 @@ from __future__ import annotations
 
 import hashlib
 import json
-import os
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -19,6 +18,7 @@ import torch
 from torch import nn
 
 from train import artifact, cache
+from train.atomic import torch_save, write_json
 from train.data import Collection, Split, holdout
 from train.errors import TrainError
 from train.evaluate import baseline, model_figures
@@ -66,18 +66,9 @@ class _Objective(nn.Module):
         return self.model.loss(*batch)
 
 
-def write_json(path: Path, data: dict) -> None:
-    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")  # per process: jobs may share a folder
-    tmp.write_text(json.dumps(data, indent=2) + "\n")
-    os.replace(tmp, path)
-
-
 def file_key(path: Path) -> str:
-    h = hashlib.sha256()
     with path.open("rb") as f:
-        for block in iter(lambda: f.read(1 << 20), b""):
-            h.update(block)
-    return h.hexdigest()[:16]
+        return hashlib.file_digest(f, "sha256").hexdigest()[:16]
 
 
 def claim_run_folder(settings: Settings, collection: Collection) -> dict:
@@ -137,9 +128,7 @@ class ModelRun:
             assert isinstance(encoder, FrozenBackbone)
             history = self._train_surrogate(encoder, self.data["finetune"], config["epochs"])
         if is_main_process():  # under `accelerate launch` every process trained; one writes
-            tmp = path.with_name(path.name + ".tmp")
-            torch.save({"config": config, "state": encoder.encoder_state(), "history": history}, tmp)
-            os.replace(tmp, path)
+            torch_save(path, {"config": config, "state": encoder.encoder_state(), "history": history})
         wait_for_everyone(self.s.device)
         self.timing["encoder_s"] = time.perf_counter() - t0
         self.r.done(self.name, "encoder", "trained" if encoder.stage != "none" else "no training needed")
@@ -206,7 +195,7 @@ class ModelRun:
         f = torch.cat(feats)
         y = torch.from_numpy(split.states)
         val = torch.from_numpy(holdout(split.episodes, seed=self.s.seed))
-        heads = nn.Sequential(enc.reductor, enc.surrogate)  # shares their parameters
+        heads = enc.head()
 
         def loss(m: nn.Module, fb: torch.Tensor, yb: torch.Tensor) -> torch.Tensor:
             return nn.functional.mse_loss(m(fb), yb)
@@ -269,17 +258,8 @@ class ModelRun:
         self.r.stage(self.name, "regressor (proprio)", None)
         res = train_regressor(p["z"], p["y"], p["episode"], seed=self.s.seed, on_epoch=self._epoch_hook())
         hist = res.history.to_dict()
-        tmp = path.with_name(path.name + ".tmp")
-        torch.save(
-            {
-                "key": key,
-                "state": res.model.state_dict(),
-                "train_mask": torch.from_numpy(res.train_mask),
-                "history": hist,
-            },
-            tmp,
-        )
-        os.replace(tmp, path)
+        mask = torch.from_numpy(res.train_mask)
+        torch_save(path, {"key": key, "state": res.model.state_dict(), "train_mask": mask, "history": hist})
         self.timing["regressor_s"] = time.perf_counter() - t0
         self.r.done(self.name, "regressor", f"{hist['epochs_run']} epochs, best {hist['best_epoch'] + 1}")
         return res.model, res.train_mask, hist

@@ -9,6 +9,7 @@ import sys
 import time
 from collections.abc import Sequence
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 os.environ.setdefault("HF_HUB_OFFLINE", "1")
 
@@ -20,6 +21,9 @@ from al5d.cli import console_entry, fail, friendly_errors
 from al5d.config_space import UNITS
 from train import JOINTS
 from train.errors import TrainError
+
+if TYPE_CHECKING:
+    from train.artifact import Loaded
 
 PROG = "al5d-proprio"
 IMAGE_EXT = {".png", ".jpg", ".jpeg", ".bmp", ".tif", ".tiff", ".webp", ".ppm", ".pgm"}
@@ -61,7 +65,7 @@ def read_image(path: Path) -> np.ndarray:
     return cv2.cvtColor(raw, code)
 
 
-def estimate_table(model, est: np.ndarray, title: str) -> Table:
+def estimate_table(model: Loaded, est: np.ndarray, title: str) -> Table:
     phys = model.physical(est[None])[0]
     t = Table(title=title)
     t.add_column("joint")
@@ -72,8 +76,10 @@ def estimate_table(model, est: np.ndarray, title: str) -> Table:
     return t
 
 
-def predict_video(model, path: Path, out: Path, console: Console) -> int:
+def predict_video(model: Loaded, path: Path, out: Path, console: Console) -> int:
     import cv2
+
+    from train.report import tracking_plot
 
     cap = cv2.VideoCapture(str(path))
     if not cap.isOpened():
@@ -104,31 +110,13 @@ def predict_video(model, path: Path, out: Path, console: Console) -> int:
             w.writerow(
                 [i, f"{i / fps:.4f}" if fps else "", *(f"{v:.5f}" for v in n), *(f"{v:.4f}" for v in p)]
             )
-    _estimate_plot(est, f"{path.name}: {model.encoder.name}", png_path)
+    tracking_plot(None, {model.encoder.name: est}, f"{path.name}: {model.encoder.name}", png_path)
     console.print(f"{len(est)} frames: {csv_path}, {png_path}")
     return 0
 
 
-def _estimate_plot(est: np.ndarray, title: str, path: Path) -> None:
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    fig, axes = plt.subplots(len(JOINTS), 1, figsize=(9, 10), sharex=True)
-    for i, (ax, j) in enumerate(zip(axes, JOINTS, strict=True)):
-        ax.plot(est[:, i], lw=1.0)
-        ax.set_ylabel(j, fontsize=8)
-        ax.set_ylim(-0.1, 1.1)
-    axes[0].set_title(title)
-    axes[-1].set_xlabel("frame")
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-
-
 def live(
-    model, source: str, frames: int | None, rerun: bool, rerun_save: Path | None, console: Console
+    model: Loaded, source: str, frames: int | None, rerun: bool, rerun_save: Path | None, console: Console
 ) -> int:
     from collect.cameras import CameraConfig, OpenCVCamera
 

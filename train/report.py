@@ -5,7 +5,6 @@ from __future__ import annotations
 import csv
 import fcntl
 import json
-import os
 from collections.abc import Iterator
 from contextlib import contextmanager
 from pathlib import Path
@@ -14,6 +13,7 @@ from types import ModuleType
 import numpy as np
 
 from train import JOINTS
+from train.atomic import write_json
 from train.errors import TrainError
 from train.models import names as registered
 
@@ -68,9 +68,7 @@ def update_results(out: Path) -> dict:
 
 def _write_results(out: Path) -> dict:
     results = collect_results(out)
-    tmp = out / f".{RESULTS}.{os.getpid()}.tmp"
-    tmp.write_text(json.dumps(results, indent=2) + "\n")
-    os.replace(tmp, out / RESULTS)
+    write_json(out / RESULTS, results)
     return results
 
 
@@ -149,13 +147,14 @@ def error_chart(results: dict, path: Path) -> None:
     plt.close(fig)
 
 
-def tracking_plot(truth: np.ndarray, estimates: dict[str, np.ndarray], title: str, path: Path) -> None:
-    """Ground truth in black and at most two models, one panel per joint."""
+def tracking_plot(truth: np.ndarray | None, estimates: dict[str, np.ndarray], title: str, path: Path) -> None:
+    """Ground truth in black (where known) and at most two models, one panel per joint."""
     plt = _plt()
     fig, axes = plt.subplots(len(JOINTS), 1, figsize=(9, 10), sharex=True)
-    t = np.arange(len(truth))
+    t = np.arange(len(next(iter(estimates.values()))))
     for i, (ax, j) in enumerate(zip(axes, JOINTS, strict=True)):
-        ax.plot(t, truth[:, i], color="black", lw=1.6, label="ground truth")
+        if truth is not None:
+            ax.plot(t, truth[:, i], color="black", lw=1.6, label="ground truth")
         for name, est in list(estimates.items())[:2]:
             ax.plot(t, est[:, i], lw=1.0, label=name)
         ax.set_ylabel(j, fontsize=8)

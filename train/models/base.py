@@ -127,12 +127,10 @@ class FrozenBackbone(Encoder):
     def forward(self, x: torch.Tensor) -> torch.Tensor:
         return self.reductor(self.features(x))
 
-    def head_parameters(self) -> list[nn.Parameter]:
-        return [*self.reductor.parameters(), *self.surrogate.parameters()]
-
-    def surrogate_loss(self, features: torch.Tensor, target: torch.Tensor) -> torch.Tensor:
-        """MSE of the surrogate's estimate from backbone features (computed once, frozen)."""
-        return nn.functional.mse_loss(self.surrogate(self.reductor(features)), target)
+    def head(self) -> nn.Sequential:
+        """Reductor then surrogate: what trains on backbone features (computed once, frozen).
+        It shares their parameters, so training it trains the encoder's reductor."""
+        return nn.Sequential(self.reductor, self.surrogate)
 
     def encoder_state(self) -> dict[str, torch.Tensor]:
         return {k: v for k, v in self.state_dict().items() if not k.startswith("surrogate.")}

@@ -32,7 +32,8 @@ class EffNetLite0(FrozenBackbone):
     recipe: ClassVar[Recipe] = Recipe(lr=1e-3, batch_size=32)
 
 
-def _torchvision(arch: str, pretrained: bool, weights_dir: Path | None) -> nn.Module:
+def torchvision_net(arch: str, pretrained: bool, weights_dir: Path | None) -> nn.Module:
+    """torchvision's ``arch`` with ImageNet weights from disk (``pretrained``) or random ones."""
     import torchvision
 
     model = getattr(torchvision.models, arch)(weights=None)
@@ -43,7 +44,7 @@ def _torchvision(arch: str, pretrained: bool, weights_dir: Path | None) -> nn.Mo
 
 def vgg19(name: str, latent: int, pretrained: bool, weights_dir: Path | None) -> VGG19:
     # .features at 256 px: 512x8x8 = 32768 values, then Linear → ReLU → Linear (= z).
-    backbone = _torchvision("vgg19", pretrained, weights_dir).features
+    backbone = torchvision_net("vgg19", pretrained, weights_dir).features
     reductor = nn.Sequential(nn.Linear(512 * 8 * 8, latent), nn.ReLU(), nn.Linear(latent, latent))
     surrogate = nn.Sequential(nn.ReLU(), nn.Linear(latent, 6))
     return VGG19(name, IMAGENET_256, latent, backbone, reductor, surrogate)
@@ -51,7 +52,7 @@ def vgg19(name: str, latent: int, pretrained: bool, weights_dir: Path | None) ->
 
 def resnet50(name: str, latent: int, pretrained: bool, weights_dir: Path | None) -> ResNet50:
     # Everything up to and including the average pool: 2048 values.
-    net = _torchvision("resnet50", pretrained, weights_dir)
+    net = torchvision_net("resnet50", pretrained, weights_dir)
     backbone = nn.Sequential(*list(net.children())[:-1])
     reductor = mlp([2048, 512, latent])
     surrogate = nn.Sequential(nn.ReLU(), mlp([latent, 64, 16, 6]))

@@ -9,8 +9,8 @@ from typing import ClassVar
 import torch
 from torch import nn
 
-from train.models.base import IMAGENET_MEAN, IMAGENET_STD, FrozenBackbone, InputSpec, Recipe, mlp
-from train.models.cnn import _torchvision
+from train.models.base import FrozenBackbone, Recipe, mlp
+from train.models.cnn import IMAGENET_224, torchvision_net
 from train.models.registry import register
 from train.weights import TORCHVISION
 
@@ -46,10 +46,9 @@ class ViT(FrozenBackbone):
 
 
 def vit(name: str, arch: str, pretrained: bool, weights_dir: Path | None) -> ViT:
-    backbone = _ClassToken(_torchvision(arch, pretrained, weights_dir))
+    backbone = _ClassToken(torchvision_net(arch, pretrained, weights_dir))
     sizes = PROJECTIONS[arch]
-    spec = InputSpec(224, IMAGENET_MEAN, IMAGENET_STD)
-    return ViT(name, spec, sizes[-1], backbone, projection(sizes), mlp([sizes[-1], 64, 64, 6]))
+    return ViT(name, IMAGENET_224, sizes[-1], backbone, projection(sizes), mlp([sizes[-1], 64, 64, 6]))
 
 
 @register("vit-base-128", TORCHVISION["vit_b_16"])
