@@ -7,11 +7,15 @@ delivering raises :class:`CameraError` with one line saying which camera and why
 
 from __future__ import annotations
 
+import os
 import threading
 import time
 from abc import ABC, abstractmethod
 from dataclasses import dataclass
 from pathlib import Path
+
+# FFmpeg inside OpenCV would print its own lines about a bad file; CameraError says it in one.
+os.environ.setdefault("OPENCV_FFMPEG_LOGLEVEL", "-8")
 
 import cv2
 import numpy as np

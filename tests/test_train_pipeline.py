@@ -348,6 +348,9 @@ def test_predict_bad_inputs(run, tmp_path):
     _one_line_error(
         run_cli("al5d-proprio", "predict", "--model", model, str(tmp_path / "gone.png")), "does not exist"
     )
+    fake_video = tmp_path / "fake.mp4"
+    fake_video.write_text("not a video")
+    _one_line_error(run_cli("al5d-proprio", "predict", "--model", model, str(fake_video)), "OpenCV can")
     junk = tmp_path / "junk" / "proprioceptor.pt"
     junk.parent.mkdir()
     junk.write_bytes(b"not torch")
